@@ -1,0 +1,1 @@
+//! rosbag2-compatible MCAP writer, reader and tools, usable without DDS.

@@ -1,0 +1,10 @@
+//! One module per subcommand; each owns its `Args` and `run`.
+
+pub mod bag;
+pub mod demo;
+pub mod launch;
+pub mod map;
+pub mod obstacles;
+pub mod pipes;
+pub mod plan;
+pub mod walls;

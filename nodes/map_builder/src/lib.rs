@@ -1,0 +1,1 @@
+//! The map_builder node's algorithm, usable without DDS.

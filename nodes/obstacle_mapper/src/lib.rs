@@ -1,0 +1,1 @@
+//! The obstacle_mapper node's algorithm, usable without DDS.

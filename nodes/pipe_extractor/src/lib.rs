@@ -1,0 +1,1 @@
+//! The pipe_extractor node's algorithm, usable without DDS.

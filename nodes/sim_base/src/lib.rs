@@ -1,0 +1,1 @@
+//! The sim_base node's algorithm, usable without DDS.

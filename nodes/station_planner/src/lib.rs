@@ -1,0 +1,1 @@
+//! The station_planner node's algorithm, usable without DDS.

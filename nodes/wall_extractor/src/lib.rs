@@ -1,0 +1,1 @@
+//! The wall_extractor node's algorithm, usable without DDS.
