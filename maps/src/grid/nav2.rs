@@ -187,6 +187,7 @@ pub fn write_map(grid: &OccupancyGrid, yaml_path: &Path) -> Result<(), MapIoErro
 }
 
 /// A decoded grey image with optional alpha.
+#[derive(Debug)]
 struct GreyImage {
     width: usize,
     height: usize,
