@@ -4,7 +4,8 @@
 //! p = (255 − v) / 255 (or v / 255 when `negate`), p ≥ `occupied_thresh` → 100,
 //! p ≤ `free_thresh` → 0, otherwise −1 in trinary mode or scaled in `scale` mode, raw value
 //! in `raw` mode; image row 0 is the top of the map. Writing is trinary as `map_saver` does:
-//! 254 free, 0 occupied, 205 unknown.
+//! 254 free, 0 occupied, 205 unknown, with `free_thresh: 0.196` so that 205 loads back as
+//! unknown (Nav2's default 0.25 would read it as free).
 
 use std::path::{Path, PathBuf};
 
@@ -180,7 +181,7 @@ pub fn write_map(grid: &OccupancyGrid, yaml_path: &Path) -> Result<(), MapIoErro
     std::fs::write(&pgm_path, pgm).map_err(|source| MapIoError::Io { path: pgm_path.clone(), source })?;
     let image = pgm_path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let yaml = format!(
-        "image: {image}\nmode: trinary\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n",
+        "image: {image}\nmode: trinary\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
         g.resolution, g.origin[0], g.origin[1]
     );
     std::fs::write(yaml_path, yaml).map_err(|source| MapIoError::Io { path: yaml_path.into(), source })
