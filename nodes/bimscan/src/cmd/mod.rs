@@ -1,6 +1,7 @@
 //! One module per subcommand; each owns its `Args` and `run`.
 
 pub mod bag;
+pub mod bag_dds;
 pub mod demo;
 pub mod launch;
 pub mod map;
