@@ -1,0 +1,1 @@
+//! The cloud_merger node's algorithm, usable without DDS.

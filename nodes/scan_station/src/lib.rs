@@ -1,0 +1,1 @@
+//! The scan_station node's algorithm, usable without DDS.
