@@ -1,6 +1,9 @@
 //! 2D occupancy grids in ROS semantics (`nav_msgs/OccupancyGrid`).
 
+pub mod morphology;
 pub mod nav2;
+pub mod raycast;
+pub mod rooms;
 
 use serde::{Deserialize, Serialize};
 
