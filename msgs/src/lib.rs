@@ -46,7 +46,11 @@
 //! [`geometry`] (nalgebra conversions), [`time`] (Time/Duration <-> nanoseconds).
 
 pub mod cdr;
+pub mod geometry;
+pub mod grid;
+pub mod pointcloud;
 pub mod sample;
+pub mod time;
 
 mod generated {
     #![allow(clippy::all, clippy::pedantic, missing_docs)]
