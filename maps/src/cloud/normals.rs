@@ -1,0 +1,138 @@
+//! Surface normals and curvature by PCA over each point's neighbourhood (k nearest, optionally
+//! capped by a radius), in parallel. Curvature is the surface variation λ0/(λ0+λ1+λ2).
+
+use super::knn::KnnIndex;
+use super::pca::{eigen_symmetric, Moments};
+use super::{CloudError, CloudResult};
+use nalgebra::{Point3, Vector3};
+use rayon::prelude::*;
+
+/// Parameters of normal estimation.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NormalParams {
+    /// Neighbours per point, the point itself included (PCL's `setKSearch`). At least 3.
+    pub k: usize,
+    /// Optional neighbourhood radius (m): neighbours farther than this are ignored.
+    pub radius: Option<f32>,
+    /// Orient every normal towards this point (the scanner position) when given; PCA signs are
+    /// arbitrary otherwise.
+    pub viewpoint: Option<Point3<f32>>,
+}
+
+impl Default for NormalParams {
+    fn default() -> Self {
+        Self {
+            k: 16,
+            radius: None,
+            viewpoint: None,
+        }
+    }
+}
+
+impl NormalParams {
+    /// Rejects meaningless values with a message naming the parameter.
+    pub fn validate(&self) -> CloudResult<()> {
+        if self.k < 3 {
+            return Err(CloudError::param(
+                "k",
+                format!(
+                    "{} neighbours cannot define a plane; use at least 3",
+                    self.k
+                ),
+            ));
+        }
+        if let Some(r) = self.radius {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(CloudError::param(
+                    "radius",
+                    format!("{r} is not a positive distance"),
+                ));
+            }
+        }
+        if let Some(v) = self.viewpoint {
+            if !v.iter().all(|c| c.is_finite()) {
+                return Err(CloudError::param("viewpoint", "not finite"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Per-point normals and curvature, aligned with the cloud.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Normals {
+    /// Unit normals; NaN where the neighbourhood is degenerate.
+    pub normals: Vec<Vector3<f32>>,
+    /// Surface variation in 0..1/3; NaN where the neighbourhood is degenerate.
+    pub curvature: Vec<f32>,
+}
+
+impl Normals {
+    /// Number of entries.
+    pub fn len(&self) -> usize {
+        self.normals.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.normals.is_empty()
+    }
+
+    /// Points whose normal could be estimated.
+    pub fn valid_count(&self) -> usize {
+        self.curvature.par_iter().filter(|c| c.is_finite()).count()
+    }
+}
+
+/// Normal and curvature from a neighbourhood, NaN when it is degenerate (fewer than 3 points,
+/// coincident or collinear points).
+pub fn normal_from_points<I>(reference: Point3<f32>, points: I) -> (Vector3<f32>, f32)
+where
+    I: IntoIterator<Item = Point3<f32>>,
+{
+    const NAN: (Vector3<f32>, f32) = (Vector3::new(f32::NAN, f32::NAN, f32::NAN), f32::NAN);
+    let m = Moments::of(reference, points);
+    if m.n < 3 {
+        return NAN;
+    }
+    let e = eigen_symmetric(&m.covariance);
+    // Collinear (or coincident) points: λ1 vanishes next to λ2 and the normal is undefined.
+    if !(e.values[1] > 1e-10 * e.values[2]) || !e.smallest.iter().all(|c| c.is_finite()) {
+        return NAN;
+    }
+    (e.smallest.cast::<f32>(), e.surface_variation() as f32)
+}
+
+/// Estimates normals and curvature of every point of `points`, using `index` built over the
+/// same points.
+pub fn estimate_normals(
+    points: &[Point3<f32>],
+    index: &KnnIndex,
+    params: &NormalParams,
+) -> CloudResult<Normals> {
+    params.validate()?;
+    index.check_built_over(points)?;
+    let mut normals = vec![Vector3::zeros(); points.len()];
+    let mut curvature = vec![0f32; points.len()];
+    normals
+        .par_iter_mut()
+        .zip(curvature.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (n, c))| {
+            let p = points[i];
+            let neigh = match params.radius {
+                Some(r) => index.nearest_within(&p, params.k, r),
+                None => index.nearest(&p, params.k),
+            };
+            let (mut normal, curv) =
+                normal_from_points(p, neigh.iter().map(|nb| points[nb.index as usize]));
+            if let Some(v) = params.viewpoint {
+                if normal.dot(&(v - p)) < 0.0 {
+                    normal = -normal;
+                }
+            }
+            *n = normal;
+            *c = curv;
+        });
+    Ok(Normals { normals, curvature })
+}

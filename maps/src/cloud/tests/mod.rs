@@ -1,0 +1,7 @@
+//! Tests of the cloud module: known-answer synthetic scenes, real files from
+//! `../shared/data/pointclouds`, and malformed inputs.
+
+mod common;
+mod io_ply;
+mod knn_normals;
+mod segmentation;

@@ -1,0 +1,233 @@
+//! Voxel-grid level of detail: one centroid per occupied voxel (attributes averaged), by a
+//! parallel sort of packed voxel keys: no hash map, no per-point allocation, 16 bytes of
+//! scratch per point, so it scales to the 89 M-point scans of seed 000.
+
+use super::{bounds_of, Aabb, CloudError, CloudResult, PointCloud};
+use nalgebra::{Point3, Vector3};
+use rayon::prelude::*;
+
+/// Voxel LoD parameters: a voxel edge, a target point count, or both (then the edge is grown
+/// until the output has at most `point_count` points).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct VoxelParams {
+    /// Voxel edge (m).
+    pub size: Option<f32>,
+    /// Maximum number of output points.
+    pub point_count: Option<usize>,
+}
+
+/// A downsampled cloud and the voxel edge that produced it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VoxelResult {
+    /// One point per occupied voxel (the centroid of its points).
+    pub cloud: PointCloud,
+    /// Voxel edge used (m).
+    pub size: f32,
+}
+
+/// Bits per axis of the packed key: 2^21 voxels per axis (42 km at 2 cm).
+const AXIS_BITS: u32 = 21;
+const AXIS_MAX: f32 = ((1u32 << AXIS_BITS) - 1) as f32;
+
+fn check_size(bounds: &Aabb, size: f32) -> CloudResult<()> {
+    if !(size.is_finite() && size > 0.0) {
+        return Err(CloudError::param(
+            "size",
+            format!("voxel size {size} is not a positive length"),
+        ));
+    }
+    let cells = bounds.extent().max() / size + 1.0;
+    if cells >= AXIS_MAX {
+        return Err(CloudError::param(
+            "size",
+            format!("voxel size {size} m over a {} m extent gives {cells:.0} voxels per axis (max {AXIS_MAX}); tile the cloud or use larger voxels", bounds.extent().max()),
+        ));
+    }
+    Ok(())
+}
+
+/// The voxel lattice: cells `[k size, (k+1) size)` on every axis, aligned to the global origin
+/// (as PCL does), so tiles downsampled separately share one lattice.
+#[derive(Debug, Clone, Copy)]
+struct Lattice {
+    inv: f64,
+    base: [i64; 3],
+}
+
+impl Lattice {
+    fn new(bounds: &Aabb, size: f32) -> Self {
+        let inv = 1.0 / size as f64;
+        Self {
+            inv,
+            base: std::array::from_fn(|a| (bounds.min[a] as f64 * inv).floor() as i64),
+        }
+    }
+
+    #[inline]
+    fn key(&self, p: &Point3<f32>) -> u64 {
+        let c = |a: usize| {
+            (((p[a] as f64 * self.inv).floor() as i64 - self.base[a]).clamp(0, AXIS_MAX as i64))
+                as u64
+        };
+        c(0) | (c(1) << AXIS_BITS) | (c(2) << (2 * AXIS_BITS))
+    }
+}
+
+/// Points sorted by voxel key and the start of each voxel's run.
+fn sorted_runs(points: &[Point3<f32>], lattice: Lattice) -> (Vec<(u64, u32)>, Vec<usize>) {
+    let mut keyed: Vec<(u64, u32)> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| (lattice.key(p), i as u32))
+        .collect();
+    keyed.par_sort_unstable_by_key(|e| e.0);
+    let mut starts: Vec<usize> = (1..keyed.len())
+        .into_par_iter()
+        .filter(|&i| keyed[i].0 != keyed[i - 1].0)
+        .collect();
+    if !keyed.is_empty() {
+        starts.insert(0, 0);
+    }
+    (keyed, starts)
+}
+
+/// Number of occupied voxels of edge `size` (without building the output).
+pub fn count_voxels(points: &[Point3<f32>], size: f32) -> CloudResult<usize> {
+    let Some(bounds) = bounds_of(points) else {
+        return Ok(0);
+    };
+    check_size(&bounds, size)?;
+    let lattice = Lattice::new(&bounds, size);
+    let mut keys: Vec<u64> = points.par_iter().map(|p| lattice.key(p)).collect();
+    keys.par_sort_unstable();
+    Ok(if keys.is_empty() {
+        0
+    } else {
+        1 + (1..keys.len())
+            .into_par_iter()
+            .filter(|&i| keys[i] != keys[i - 1])
+            .count()
+    })
+}
+
+/// Downsamples `cloud` to one centroid per voxel.
+pub fn voxel_downsample(cloud: &PointCloud, params: &VoxelParams) -> CloudResult<VoxelResult> {
+    cloud.validate()?;
+    let Some(bounds) = bounds_of(&cloud.points) else {
+        return Ok(VoxelResult {
+            cloud: PointCloud::default(),
+            size: params.size.unwrap_or(0.0),
+        });
+    };
+    if let Some(target) = params.point_count {
+        if target == 0 {
+            return Err(CloudError::param(
+                "point_count",
+                "a target of 0 points leaves nothing",
+            ));
+        }
+    }
+    let size = match (params.size, params.point_count) {
+        (None, None) => {
+            return Err(CloudError::param(
+                "voxel",
+                "give `size`, `point_count` or both",
+            ))
+        }
+        (Some(s), None) => s,
+        (s, Some(target)) => size_for_count(&cloud.points, &bounds, s, target)?,
+    };
+    check_size(&bounds, size)?;
+    let (keyed, starts) = sorted_runs(&cloud.points, Lattice::new(&bounds, size));
+    let run = |r: usize| starts[r]..starts.get(r + 1).copied().unwrap_or(keyed.len());
+    let origin = bounds.min.coords.cast::<f64>();
+    let points = (0..starts.len())
+        .into_par_iter()
+        .map(|r| {
+            let range = run(r);
+            let mut s = Vector3::<f64>::zeros();
+            for e in &keyed[range.clone()] {
+                s += cloud.points[e.1 as usize].coords.cast::<f64>() - origin;
+            }
+            Point3::from((s / range.len() as f64 + origin).cast::<f32>())
+        })
+        .collect();
+    let intensity = cloud.intensity.as_ref().map(|v| {
+        (0..starts.len())
+            .into_par_iter()
+            .map(|r| {
+                let range = run(r);
+                (keyed[range.clone()]
+                    .iter()
+                    .map(|e| v[e.1 as usize] as f64)
+                    .sum::<f64>()
+                    / range.len() as f64) as f32
+            })
+            .collect()
+    });
+    let rgb = cloud.rgb.as_ref().map(|v| {
+        (0..starts.len())
+            .into_par_iter()
+            .map(|r| {
+                let range = run(r);
+                let mut s = [0u64; 3];
+                for e in &keyed[range.clone()] {
+                    for (acc, c) in s.iter_mut().zip(v[e.1 as usize]) {
+                        *acc += c as u64;
+                    }
+                }
+                let n = range.len() as u64;
+                s.map(|c| ((c + n / 2) / n) as u8)
+            })
+            .collect()
+    });
+    Ok(VoxelResult {
+        cloud: PointCloud {
+            points,
+            intensity,
+            rgb,
+        },
+        size,
+    })
+}
+
+/// The smallest voxel edge (at least `min_size` when given) whose output has at most
+/// `target` points, by a few secant steps on log(count) vs log(size).
+fn size_for_count(
+    points: &[Point3<f32>],
+    bounds: &Aabb,
+    min_size: Option<f32>,
+    target: usize,
+) -> CloudResult<f32> {
+    let e = bounds.extent().map(|v| v.max(1e-6) as f64);
+    let count = |s: f32| count_voxels(points, s);
+    let mut size = match min_size {
+        Some(s) => s,
+        // Surface scans: occupied voxels ~ area / size^2.
+        None => (2.0 * (e.x * e.y + e.y * e.z + e.x * e.z) / target as f64)
+            .sqrt()
+            .max(e.max() / AXIS_MAX as f64 * 2.0) as f32,
+    };
+    let mut n = count(size)?;
+    if n <= target && min_size.is_some() {
+        return Ok(size);
+    }
+    // Refine towards `target` from whichever side we are on.
+    for _ in 0..8 {
+        let ratio = n as f64 / target as f64;
+        if n <= target && ratio > 0.97 {
+            break;
+        }
+        let next = size as f64 * ratio.sqrt().clamp(0.5, 2.0);
+        let next = (next as f32).max(min_size.unwrap_or(0.0));
+        let m = count(next)?;
+        size = next;
+        n = m;
+    }
+    // Guarantee the bound.
+    while n > target {
+        size *= ((n as f64 / target as f64).sqrt() * 1.01) as f32;
+        n = count(size)?;
+    }
+    Ok(size)
+}
