@@ -71,6 +71,9 @@ pub enum CdrError {
     /// A sequence or string longer than CDR's `u32` length field allows.
     #[error("sequence or string of {0} elements is too long for CDR")]
     TooLong(usize),
+    /// More bytes after the value than alignment padding explains.
+    #[error("{0} bytes left over after the value (more than padding): wrong type or layout")]
+    TrailingBytes(usize),
     /// A serde construct that has no CDR form in ROS 2 messages.
     #[error("serde construct `{0}` has no ROS 2 CDR representation")]
     Unsupported(&'static str),
@@ -107,6 +110,14 @@ pub fn to_writer<T: Serialize + ?Sized>(buf: &mut Vec<u8>, value: &T) -> Result<
 
 /// Decodes a value from CDR bytes that start with the encapsulation header.
 pub fn from_slice<'de, T: serde::Deserialize<'de>>(bytes: &'de [u8]) -> Result<T, CdrError> {
+    from_slice_consumed(bytes).map(|(v, _)| v)
+}
+
+/// Like [`from_slice`], also returning how many bytes after the header the value used
+/// (trailing bytes are allowed: rmw implementations pad samples to a multiple of 4).
+pub fn from_slice_consumed<'de, T: serde::Deserialize<'de>>(
+    bytes: &'de [u8],
+) -> Result<(T, usize), CdrError> {
     if bytes.len() < 4 {
         return Err(CdrError::NoHeader(bytes.len()));
     }
@@ -120,8 +131,8 @@ pub fn from_slice<'de, T: serde::Deserialize<'de>>(bytes: &'de [u8]) -> Result<T
         pos: 0,
         big_endian,
     };
-    // Trailing bytes are allowed: rmw implementations pad samples to a multiple of 4.
-    T::deserialize(&mut d)
+    let v = T::deserialize(&mut d)?;
+    Ok((v, d.pos))
 }
 
 struct Serializer<'a> {

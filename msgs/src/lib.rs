@@ -244,3 +244,25 @@ pub fn json_to_cdr(type_name: &str, value: &serde_json::Value) -> Result<Vec<u8>
     with_type(type_name, V(type_name, value))
         .ok_or_else(|| DynamicError::UnknownType(type_name.into()))?
 }
+
+/// Decodes CDR bytes of the named type strictly: fails on any decode error and when more than
+/// 7 bytes are left over (more than rmw padding). `None` for a type bimscan does not know.
+pub fn check_cdr(type_name: &str, bytes: &[u8]) -> Option<Result<(), DynamicError>> {
+    struct V<'a>(&'a str, &'a [u8]);
+    impl TypeVisitor for V<'_> {
+        type Output = Result<(), DynamicError>;
+        fn visit<T: RosMessage>(self) -> Self::Output {
+            let err = |source| DynamicError::Cdr {
+                type_name: self.0.into(),
+                source,
+            };
+            let (_, used): (T, usize) = cdr::from_slice_consumed(self.1).map_err(err)?;
+            let left = self.1.len() - 4 - used;
+            if left > 7 {
+                return Err(err(cdr::CdrError::TrailingBytes(left)));
+            }
+            Ok(())
+        }
+    }
+    with_type(type_name, V(type_name, bytes))
+}
