@@ -2,7 +2,7 @@
 //! axis, IfcPipeFitting elbows as the same profile revolved about the bend axis, each with
 //! property sets, under the project/site/building/storey frame of [`crate::step::IfcModel`].
 
-use crate::step::{IfcModel, Id, ProjectInfo, PropertyValue, StepError, Value};
+use crate::step::{Id, IfcModel, ProjectInfo, PropertyValue, StepError, Value};
 
 /// A property set to attach: name and `(property, value)` pairs.
 #[derive(Debug, Clone, PartialEq)]
@@ -72,37 +72,96 @@ fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 fn any_perpendicular(d: [f64; 3]) -> [f64; 3] {
-    let h = if d[0].abs() < 0.6 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-    let c = [d[1] * h[2] - d[2] * h[1], d[2] * h[0] - d[0] * h[2], d[0] * h[1] - d[1] * h[0]];
+    let h = if d[0].abs() < 0.6 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let c = [
+        d[1] * h[2] - d[2] * h[1],
+        d[2] * h[0] - d[0] * h[2],
+        d[0] * h[1] - d[1] * h[0],
+    ];
     scale(c, 1.0 / norm(c))
 }
 
 fn hollow_profile(m: &mut IfcModel, name: &str, r: f64, wall: f64) -> Result<Id, StepError> {
     let o = m.point2([0.0, 0.0])?;
-    let pos = m.writer().add("IFCAXIS2PLACEMENT2D", &[o.into(), Value::Null])?;
+    let pos = m
+        .writer()
+        .add("IFCAXIS2PLACEMENT2D", &[o.into(), Value::Null])?;
     // A wall at or beyond the radius would be an invalid hollow profile: clamp to a solid-ish tube.
     let wall = wall.clamp(r * 0.01, r * 0.99);
-    m.writer().add("IFCCIRCLEHOLLOWPROFILEDEF", &[Value::Enum("AREA"), Value::str(name), pos.into(), Value::Real(r), Value::Real(wall)])
+    m.writer().add(
+        "IFCCIRCLEHOLLOWPROFILEDEF",
+        &[
+            Value::Enum("AREA"),
+            Value::str(name),
+            pos.into(),
+            Value::Real(r),
+            Value::Real(wall),
+        ],
+    )
 }
 
-fn product(m: &mut IfcModel, entity: &str, name: &str, object_type: &str, placement: Id, shape: Id, literal: &'static str) -> Result<Id, StepError> {
+fn product(
+    m: &mut IfcModel,
+    entity: &str,
+    name: &str,
+    object_type: &str,
+    placement: Id,
+    shape: Id,
+    literal: &'static str,
+) -> Result<Id, StepError> {
     let guid = m.next_guid(entity);
     let oh = m.owner_history;
     let id = m.writer().add(
         entity,
-        &[guid, oh.into(), Value::str(name), Value::Null, Value::str(object_type), placement.into(), shape.into(), Value::Null, Value::Enum(literal)],
+        &[
+            guid,
+            oh.into(),
+            Value::str(name),
+            Value::Null,
+            Value::str(object_type),
+            placement.into(),
+            shape.into(),
+            Value::Null,
+            Value::Enum(literal),
+        ],
     )?;
     m.contain_in_storey(id);
     Ok(id)
 }
 
-const SEGMENT_TYPES: &[&str] = &["CULVERT", "FLEXIBLESEGMENT", "RIGIDSEGMENT", "GUTTER", "SPOOL", "USERDEFINED", "NOTDEFINED"];
-const FITTING_TYPES: &[&str] = &["BEND", "CONNECTOR", "ENTRY", "EXIT", "JUNCTION", "OBSTRUCTION", "TRANSITION", "USERDEFINED", "NOTDEFINED"];
+const SEGMENT_TYPES: &[&str] = &[
+    "CULVERT",
+    "FLEXIBLESEGMENT",
+    "RIGIDSEGMENT",
+    "GUTTER",
+    "SPOOL",
+    "USERDEFINED",
+    "NOTDEFINED",
+];
+const FITTING_TYPES: &[&str] = &[
+    "BEND",
+    "CONNECTOR",
+    "ENTRY",
+    "EXIT",
+    "JUNCTION",
+    "OBSTRUCTION",
+    "TRANSITION",
+    "USERDEFINED",
+    "NOTDEFINED",
+];
 
 /// The enumeration literal matching `value` (case-insensitive), USERDEFINED otherwise (the
 /// rule's type name then goes to ObjectType, as IFC prescribes).
 fn checked_literal(value: &str, allowed: &[&'static str]) -> &'static str {
-    allowed.iter().copied().find(|a| a.eq_ignore_ascii_case(value)).unwrap_or("USERDEFINED")
+    allowed
+        .iter()
+        .copied()
+        .find(|a| a.eq_ignore_ascii_case(value))
+        .unwrap_or("USERDEFINED")
 }
 
 /// Adds one IfcPipeSegment; returns its id.
@@ -117,9 +176,25 @@ pub fn add_pipe_segment(m: &mut IfcModel, p: &PipeSegmentObject) -> Result<Id, S
     let profile = hollow_profile(m, &p.name, p.outer_radius, p.wall_thickness)?;
     let solid_pos = m.axis2_placement([0.0; 3], None, None)?;
     let up = m.direction([0.0, 0.0, 1.0])?;
-    let solid = m.writer().add("IFCEXTRUDEDAREASOLID", &[profile.into(), solid_pos.into(), up.into(), Value::Real(len)])?;
+    let solid = m.writer().add(
+        "IFCEXTRUDEDAREASOLID",
+        &[
+            profile.into(),
+            solid_pos.into(),
+            up.into(),
+            Value::Real(len),
+        ],
+    )?;
     let shape = m.body_shape("SweptSolid", &[solid])?;
-    let id = product(m, "IFCPIPESEGMENT", &p.name, &p.object_type, placement, shape, checked_literal(&p.predefined_type, SEGMENT_TYPES))?;
+    let id = product(
+        m,
+        "IFCPIPESEGMENT",
+        &p.name,
+        &p.object_type,
+        placement,
+        shape,
+        checked_literal(&p.predefined_type, SEGMENT_TYPES),
+    )?;
     for ps in &p.property_sets {
         m.add_property_set(&[id], &ps.name, &ps.properties)?;
     }
@@ -138,7 +213,9 @@ pub fn add_elbow(m: &mut IfcModel, e: &ElbowObject) -> Result<Id, StepError> {
     let theta = c.acos();
     let inward = sub(dout, scale(din, c));
     if !(norm(inward) > 1e-9) || !(e.bend_radius > e.outer_radius * 0.5) {
-        return Err(StepError::ZeroDirection("IfcPipeFitting bend (straight or too tight)"));
+        return Err(StepError::ZeroDirection(
+            "IfcPipeFitting bend (straight or too tight)",
+        ));
     }
     // Local frame: Z along the incoming flow, X towards the bend centre. The profile lies in
     // local XY at the origin and revolves about the line x = R parallel to local Y; a right-
@@ -148,10 +225,28 @@ pub fn add_elbow(m: &mut IfcModel, e: &ElbowObject) -> Result<Id, StepError> {
     let solid_pos = m.axis2_placement([0.0; 3], None, None)?;
     let axis_pt = m.point([e.bend_radius, 0.0, 0.0])?;
     let axis_dir = m.direction([0.0, 1.0, 0.0])?;
-    let axis = m.writer().add("IFCAXIS1PLACEMENT", &[axis_pt.into(), axis_dir.into()])?;
-    let solid = m.writer().add("IFCREVOLVEDAREASOLID", &[profile.into(), solid_pos.into(), axis.into(), Value::Real(theta)])?;
+    let axis = m
+        .writer()
+        .add("IFCAXIS1PLACEMENT", &[axis_pt.into(), axis_dir.into()])?;
+    let solid = m.writer().add(
+        "IFCREVOLVEDAREASOLID",
+        &[
+            profile.into(),
+            solid_pos.into(),
+            axis.into(),
+            Value::Real(theta),
+        ],
+    )?;
     let shape = m.body_shape("SweptSolid", &[solid])?;
-    let id = product(m, "IFCPIPEFITTING", &e.name, &e.object_type, placement, shape, checked_literal(&e.predefined_type, FITTING_TYPES))?;
+    let id = product(
+        m,
+        "IFCPIPEFITTING",
+        &e.name,
+        &e.object_type,
+        placement,
+        shape,
+        checked_literal(&e.predefined_type, FITTING_TYPES),
+    )?;
     for ps in &e.property_sets {
         m.add_property_set(&[id], &ps.name, &ps.properties)?;
     }
@@ -159,7 +254,12 @@ pub fn add_elbow(m: &mut IfcModel, e: &ElbowObject) -> Result<Id, StepError> {
 }
 
 /// A whole pipes IFC file: the frame, every segment and elbow, returned as STEP text.
-pub fn pipes_ifc(info: ProjectInfo, file_name: &str, segments: &[PipeSegmentObject], elbows: &[ElbowObject]) -> Result<String, StepError> {
+pub fn pipes_ifc(
+    info: ProjectInfo,
+    file_name: &str,
+    segments: &[PipeSegmentObject],
+    elbows: &[ElbowObject],
+) -> Result<String, StepError> {
     let mut m = IfcModel::new(info)?;
     for s in segments {
         add_pipe_segment(&mut m, s)?;
@@ -184,7 +284,10 @@ mod tests {
             end: [2.0, 0.0, 0.0],
             outer_radius: 0.05,
             wall_thickness: 0.004,
-            property_sets: vec![PropertySet { name: "Pset_A".into(), properties: vec![("OuterDiameter".into(), PropertyValue::Length(0.1))] }],
+            property_sets: vec![PropertySet {
+                name: "Pset_A".into(),
+                properties: vec![("OuterDiameter".into(), PropertyValue::Length(0.1))],
+            }],
         };
         let elbow = ElbowObject {
             name: "E0".into(),

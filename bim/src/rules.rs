@@ -153,7 +153,9 @@ impl Condition {
     /// Whether the condition holds for `params`; a missing parameter or a type mismatch
     /// (number vs text) makes it false.
     pub fn holds(&self, params: &Params) -> bool {
-        let Some(v) = params.get(&self.parameter) else { return false };
+        let Some(v) = params.get(&self.parameter) else {
+            return false;
+        };
         match (v, &self.value) {
             (ParamValue::Number(a), ParamValue::Number(b)) => match self.operator {
                 Compare::Lt => a < b,
@@ -199,24 +201,43 @@ impl RuleSet {
     /// end, known IFC classes, non-empty names.
     pub fn validate(&self) -> Result<(), RuleError> {
         for r in &self.rules {
-            let bad = |why: String| RuleError::BadRule { rule: r.name.clone(), why };
+            let bad = |why: String| RuleError::BadRule {
+                rule: r.name.clone(),
+                why,
+            };
             if r.bim_type.is_empty() {
                 return Err(bad("bim_type is empty".into()));
             }
             if !["IfcPipeSegment", "IfcPipeFitting"].contains(&r.ifc_class.as_str()) {
-                return Err(bad(format!("ifc_class {:?} is not IfcPipeSegment or IfcPipeFitting", r.ifc_class)));
+                return Err(bad(format!(
+                    "ifc_class {:?} is not IfcPipeSegment or IfcPipeFitting",
+                    r.ifc_class
+                )));
             }
             for (k, c) in r.conditions.iter().enumerate() {
                 let last = k + 1 == r.conditions.len();
                 if last && c.logic != Logic::End {
-                    return Err(bad(format!("condition {} ({}) ends with {:?} but nothing follows", k + 1, c.parameter, c.logic)));
+                    return Err(bad(format!(
+                        "condition {} ({}) ends with {:?} but nothing follows",
+                        k + 1,
+                        c.parameter,
+                        c.logic
+                    )));
                 }
                 if !last && c.logic == Logic::End {
-                    return Err(bad(format!("condition {} ({}) needs AND or OR before the next condition", k + 1, c.parameter)));
+                    return Err(bad(format!(
+                        "condition {} ({}) needs AND or OR before the next condition",
+                        k + 1,
+                        c.parameter
+                    )));
                 }
                 if let ParamValue::Number(x) = c.value {
                     if !x.is_finite() {
-                        return Err(bad(format!("condition {} ({}) compares with a non-finite number", k + 1, c.parameter)));
+                        return Err(bad(format!(
+                            "condition {} ({}) compares with a non-finite number",
+                            k + 1,
+                            c.parameter
+                        )));
                     }
                 }
             }
@@ -226,7 +247,9 @@ impl RuleSet {
 
     /// The first rule matching `params` for objects of `ifc_class`.
     pub fn apply(&self, ifc_class: &str, params: &Params) -> Option<&Rule> {
-        self.rules.iter().find(|r| r.ifc_class == ifc_class && r.matches(params))
+        self.rules
+            .iter()
+            .find(|r| r.ifc_class == ifc_class && r.matches(params))
     }
 }
 
@@ -259,17 +282,26 @@ pub struct Catalogue {
 impl Catalogue {
     /// Positive, finite, distinct diameters.
     pub fn validate(&self) -> Result<(), RuleError> {
-        let bad = |why: String| RuleError::BadCatalogue { catalogue: self.name.clone(), why };
+        let bad = |why: String| RuleError::BadCatalogue {
+            catalogue: self.name.clone(),
+            why,
+        };
         if self.sizes.is_empty() {
             return Err(bad("no sizes".into()));
         }
         for s in &self.sizes {
             if !(s.outside_diameter_mm.is_finite() && s.outside_diameter_mm > 0.0) {
-                return Err(bad(format!("{}: outside diameter {} mm is not positive", s.name, s.outside_diameter_mm)));
+                return Err(bad(format!(
+                    "{}: outside diameter {} mm is not positive",
+                    s.name, s.outside_diameter_mm
+                )));
             }
             if let Some(w) = s.wall_mm {
                 if !(w > 0.0 && 2.0 * w < s.outside_diameter_mm) {
-                    return Err(bad(format!("{}: wall {w} mm does not fit the diameter", s.name)));
+                    return Err(bad(format!(
+                        "{}: wall {w} mm does not fit the diameter",
+                        s.name
+                    )));
                 }
             }
         }
@@ -295,11 +327,21 @@ mod tests {
     use super::*;
 
     fn cond(p: &str, op: Compare, v: f64, logic: Logic) -> Condition {
-        Condition { parameter: p.into(), operator: op, value: ParamValue::Number(v), logic }
+        Condition {
+            parameter: p.into(),
+            operator: op,
+            value: ParamValue::Number(v),
+            logic,
+        }
     }
 
     fn params(r: f64, l: f64) -> Params {
-        [("radius".to_string(), ParamValue::Number(r)), ("length".to_string(), ParamValue::Number(l)), ("nominal".to_string(), ParamValue::Text("DN50".into()))].into()
+        [
+            ("radius".to_string(), ParamValue::Number(r)),
+            ("length".to_string(), ParamValue::Number(l)),
+            ("nominal".to_string(), ParamValue::Text("DN50".into())),
+        ]
+        .into()
     }
 
     #[test]
@@ -307,7 +349,11 @@ mod tests {
         // radius < 0.03 AND length > 1  OR  radius >= 0.1
         let rule = Rule {
             name: "t".into(),
-            conditions: vec![cond("radius", Compare::Lt, 0.03, Logic::And), cond("length", Compare::Gt, 1.0, Logic::Or), cond("radius", Compare::Ge, 0.1, Logic::End)],
+            conditions: vec![
+                cond("radius", Compare::Lt, 0.03, Logic::And),
+                cond("length", Compare::Gt, 1.0, Logic::Or),
+                cond("radius", Compare::Ge, 0.1, Logic::End),
+            ],
             bim_type: "X".into(),
             ifc_class: "IfcPipeSegment".into(),
             predefined_type: notdefined(),
@@ -322,9 +368,17 @@ mod tests {
 
     #[test]
     fn text_equality_and_missing_parameters() {
-        let c = Condition { parameter: "nominal".into(), operator: Compare::Eq, value: ParamValue::Text("DN50".into()), logic: Logic::End };
+        let c = Condition {
+            parameter: "nominal".into(),
+            operator: Compare::Eq,
+            value: ParamValue::Text("DN50".into()),
+            logic: Logic::End,
+        };
         assert!(c.holds(&params(0.03, 1.0)));
-        let c = Condition { parameter: "material".into(), ..c };
+        let c = Condition {
+            parameter: "material".into(),
+            ..c
+        };
         assert!(!c.holds(&params(0.03, 1.0)));
     }
 
@@ -343,7 +397,10 @@ mod tests {
             }],
         };
         let e = rs.validate().unwrap_err().to_string();
-        assert!(e.contains("dangling") && e.contains("nothing follows"), "{e}");
+        assert!(
+            e.contains("dangling") && e.contains("nothing follows"),
+            "{e}"
+        );
         rs.rules[0].conditions[0].logic = Logic::End;
         rs.rules[0].ifc_class = "IfcWall".into();
         assert!(rs.validate().unwrap_err().to_string().contains("IfcWall"));
@@ -364,8 +421,18 @@ mod tests {
         let c = Catalogue {
             name: "c".into(),
             sizes: vec![
-                PipeSize { name: "DN50".into(), nps: None, outside_diameter_mm: 60.3, wall_mm: None },
-                PipeSize { name: "DN65".into(), nps: None, outside_diameter_mm: 73.0, wall_mm: None },
+                PipeSize {
+                    name: "DN50".into(),
+                    nps: None,
+                    outside_diameter_mm: 60.3,
+                    wall_mm: None,
+                },
+                PipeSize {
+                    name: "DN65".into(),
+                    nps: None,
+                    outside_diameter_mm: 73.0,
+                    wall_mm: None,
+                },
             ],
         };
         let (s, d) = c.nearest(0.031).unwrap();

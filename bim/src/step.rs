@@ -221,12 +221,19 @@ pub struct StepWriter {
 impl StepWriter {
     /// An empty writer; the first entity gets `#1`.
     pub fn new() -> Self {
-        Self { data: String::new(), next: 1 }
+        Self {
+            data: String::new(),
+            next: 1,
+        }
     }
 
     /// Appends `#n=ENTITY(args);` and returns `#n`. The entity name is upper-cased.
     pub fn add(&mut self, entity: &str, args: &[Value]) -> Result<Id, StepError> {
-        if entity.is_empty() || !entity.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        if entity.is_empty()
+            || !entity
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_')
+        {
             return Err(StepError::BadEntityName(entity.to_string()));
         }
         let upper = entity.to_ascii_uppercase();
@@ -291,7 +298,8 @@ pub fn ifc_guid(seed: &str) -> String {
         }
         h
     };
-    let v: u128 = (u128::from(fnv(0xcbf2_9ce4_8422_2325)) << 64) | u128::from(fnv(0x6c62_272e_07bb_0142));
+    let v: u128 =
+        (u128::from(fnv(0xcbf2_9ce4_8422_2325)) << 64) | u128::from(fnv(0x6c62_272e_07bb_0142));
     let mut out = String::with_capacity(22);
     out.push(ALPHABET[(v >> 126) as usize] as char);
     for i in (0..21).rev() {
@@ -365,7 +373,9 @@ impl PropertyValue {
             PropertyValue::Text(s) => Value::Typed("IFCTEXT", Box::new(Value::str(s.clone()))),
             PropertyValue::Real(x) => Value::Typed("IFCREAL", Box::new(Value::Real(*x))),
             PropertyValue::Length(x) => Value::Typed("IFCLENGTHMEASURE", Box::new(Value::Real(*x))),
-            PropertyValue::Angle(x) => Value::Typed("IFCPLANEANGLEMEASURE", Box::new(Value::Real(*x))),
+            PropertyValue::Angle(x) => {
+                Value::Typed("IFCPLANEANGLEMEASURE", Box::new(Value::Real(*x)))
+            }
             PropertyValue::Integer(i) => Value::Typed("IFCINTEGER", Box::new(Value::Int(*i))),
             PropertyValue::Boolean(b) => Value::Typed("IFCBOOLEAN", Box::new(Value::Bool(*b))),
         }
@@ -403,16 +413,39 @@ impl IfcModel {
         let mut w = StepWriter::new();
         let person = w.add(
             "IFCPERSON",
-            &[Value::Null, Value::str(info.author.clone()), Value::Null, Value::Null, Value::Null, Value::Null, Value::Null, Value::Null],
+            &[
+                Value::Null,
+                Value::str(info.author.clone()),
+                Value::Null,
+                Value::Null,
+                Value::Null,
+                Value::Null,
+                Value::Null,
+                Value::Null,
+            ],
         )?;
         let org = w.add(
             "IFCORGANIZATION",
-            &[Value::Null, Value::str(info.organization.clone()), Value::Null, Value::Null, Value::Null],
+            &[
+                Value::Null,
+                Value::str(info.organization.clone()),
+                Value::Null,
+                Value::Null,
+                Value::Null,
+            ],
         )?;
-        let person_org = w.add("IFCPERSONANDORGANIZATION", &[person.into(), org.into(), Value::Null])?;
+        let person_org = w.add(
+            "IFCPERSONANDORGANIZATION",
+            &[person.into(), org.into(), Value::Null],
+        )?;
         let app = w.add(
             "IFCAPPLICATION",
-            &[org.into(), Value::str(env!("CARGO_PKG_VERSION")), Value::str("bimscan"), Value::str("bimscan")],
+            &[
+                org.into(),
+                Value::str(env!("CARGO_PKG_VERSION")),
+                Value::str("bimscan"),
+                Value::str("bimscan"),
+            ],
         )?;
         let owner_history = w.add(
             "IFCOWNERHISTORY",
@@ -427,16 +460,61 @@ impl IfcModel {
                 Value::Int(info.creation_time),
             ],
         )?;
-        let length = w.add("IFCSIUNIT", &[Value::Derived, Value::Enum("LENGTHUNIT"), Value::Null, Value::Enum("METRE")])?;
-        let area = w.add("IFCSIUNIT", &[Value::Derived, Value::Enum("AREAUNIT"), Value::Null, Value::Enum("SQUARE_METRE")])?;
-        let volume = w.add("IFCSIUNIT", &[Value::Derived, Value::Enum("VOLUMEUNIT"), Value::Null, Value::Enum("CUBIC_METRE")])?;
-        let angle = w.add("IFCSIUNIT", &[Value::Derived, Value::Enum("PLANEANGLEUNIT"), Value::Null, Value::Enum("RADIAN")])?;
-        let units = w.add("IFCUNITASSIGNMENT", &[Value::refs(&[length, area, volume, angle])])?;
+        let length = w.add(
+            "IFCSIUNIT",
+            &[
+                Value::Derived,
+                Value::Enum("LENGTHUNIT"),
+                Value::Null,
+                Value::Enum("METRE"),
+            ],
+        )?;
+        let area = w.add(
+            "IFCSIUNIT",
+            &[
+                Value::Derived,
+                Value::Enum("AREAUNIT"),
+                Value::Null,
+                Value::Enum("SQUARE_METRE"),
+            ],
+        )?;
+        let volume = w.add(
+            "IFCSIUNIT",
+            &[
+                Value::Derived,
+                Value::Enum("VOLUMEUNIT"),
+                Value::Null,
+                Value::Enum("CUBIC_METRE"),
+            ],
+        )?;
+        let angle = w.add(
+            "IFCSIUNIT",
+            &[
+                Value::Derived,
+                Value::Enum("PLANEANGLEUNIT"),
+                Value::Null,
+                Value::Enum("RADIAN"),
+            ],
+        )?;
+        let units = w.add(
+            "IFCUNITASSIGNMENT",
+            &[Value::refs(&[length, area, volume, angle])],
+        )?;
         let origin = w.add("IFCCARTESIANPOINT", &[Value::reals(&[0.0, 0.0, 0.0])])?;
-        let world = w.add("IFCAXIS2PLACEMENT3D", &[origin.into(), Value::Null, Value::Null])?;
+        let world = w.add(
+            "IFCAXIS2PLACEMENT3D",
+            &[origin.into(), Value::Null, Value::Null],
+        )?;
         let model_context = w.add(
             "IFCGEOMETRICREPRESENTATIONCONTEXT",
-            &[Value::Null, Value::str("Model"), Value::Int(3), Value::Real(1.0e-5), world.into(), Value::Null],
+            &[
+                Value::Null,
+                Value::str("Model"),
+                Value::Int(3),
+                Value::Real(1.0e-5),
+                world.into(),
+                Value::Null,
+            ],
         )?;
         let body_context = w.add(
             "IFCGEOMETRICREPRESENTATIONSUBCONTEXT",
@@ -459,7 +537,11 @@ impl IfcModel {
                 Value::str(ifc_guid(&format!("project/{}", info.name))),
                 owner_history.into(),
                 Value::str(info.name.clone()),
-                Value::opt_str(Some(&info.description).filter(|d| !d.is_empty()).map(|s| s.as_str())),
+                Value::opt_str(
+                    Some(&info.description)
+                        .filter(|d| !d.is_empty())
+                        .map(|s| s.as_str()),
+                ),
                 Value::Null,
                 Value::Null,
                 Value::Null,
@@ -487,12 +569,21 @@ impl IfcModel {
                 Value::Null,
             ],
         )?;
-        let building_axes = w.add("IFCAXIS2PLACEMENT3D", &[origin.into(), Value::Null, Value::Null])?;
-        let building_placement = w.add("IFCLOCALPLACEMENT", &[site_placement.into(), building_axes.into()])?;
+        let building_axes = w.add(
+            "IFCAXIS2PLACEMENT3D",
+            &[origin.into(), Value::Null, Value::Null],
+        )?;
+        let building_placement = w.add(
+            "IFCLOCALPLACEMENT",
+            &[site_placement.into(), building_axes.into()],
+        )?;
         let building = w.add(
             "IFCBUILDING",
             &[
-                Value::str(ifc_guid(&format!("building/{}/{}", info.name, info.building))),
+                Value::str(ifc_guid(&format!(
+                    "building/{}/{}",
+                    info.name, info.building
+                ))),
                 owner_history.into(),
                 Value::str(info.building.clone()),
                 Value::Null,
@@ -508,8 +599,14 @@ impl IfcModel {
         )?;
         // The storey placement carries no elevation offset: product coordinates stay in the
         // cloud / model frame; the elevation is recorded as the storey attribute.
-        let storey_axes = w.add("IFCAXIS2PLACEMENT3D", &[origin.into(), Value::Null, Value::Null])?;
-        let storey_placement = w.add("IFCLOCALPLACEMENT", &[building_placement.into(), storey_axes.into()])?;
+        let storey_axes = w.add(
+            "IFCAXIS2PLACEMENT3D",
+            &[origin.into(), Value::Null, Value::Null],
+        )?;
+        let storey_placement = w.add(
+            "IFCLOCALPLACEMENT",
+            &[building_placement.into(), storey_axes.into()],
+        )?;
         let storey = w.add(
             "IFCBUILDINGSTOREY",
             &[
@@ -553,7 +650,10 @@ impl IfcModel {
     /// A fresh deterministic GlobalId for the next rooted entity, as a [`Value`].
     pub fn next_guid(&mut self, kind: &str) -> Value {
         self.guid_counter += 1;
-        Value::str(ifc_guid(&format!("{}/{}/{}", self.info.name, kind, self.guid_counter)))
+        Value::str(ifc_guid(&format!(
+            "{}/{}/{}",
+            self.info.name, kind, self.guid_counter
+        )))
     }
 
     /// IfcCartesianPoint (3D).
@@ -572,12 +672,20 @@ impl IfcModel {
         if !(n > 1e-12) {
             return Err(StepError::ZeroDirection("IfcDirection"));
         }
-        self.w.add("IFCDIRECTION", &[Value::reals(&[d[0] / n, d[1] / n, d[2] / n])])
+        self.w.add(
+            "IFCDIRECTION",
+            &[Value::reals(&[d[0] / n, d[1] / n, d[2] / n])],
+        )
     }
 
     /// IfcAxis2Placement3D at `origin` with local Z `axis` and local X `ref_dir`
     /// (both `None` = global axes).
-    pub fn axis2_placement(&mut self, origin: [f64; 3], axis: Option<[f64; 3]>, ref_dir: Option<[f64; 3]>) -> Result<Id, StepError> {
+    pub fn axis2_placement(
+        &mut self,
+        origin: [f64; 3],
+        axis: Option<[f64; 3]>,
+        ref_dir: Option<[f64; 3]>,
+    ) -> Result<Id, StepError> {
         let o = self.point(origin)?;
         let z = match axis {
             Some(a) => Value::Ref(self.direction(a)?),
@@ -591,9 +699,17 @@ impl IfcModel {
     }
 
     /// IfcLocalPlacement relative to the storey.
-    pub fn local_placement(&mut self, origin: [f64; 3], axis: Option<[f64; 3]>, ref_dir: Option<[f64; 3]>) -> Result<Id, StepError> {
+    pub fn local_placement(
+        &mut self,
+        origin: [f64; 3],
+        axis: Option<[f64; 3]>,
+        ref_dir: Option<[f64; 3]>,
+    ) -> Result<Id, StepError> {
         let rel = self.axis2_placement(origin, axis, ref_dir)?;
-        self.w.add("IFCLOCALPLACEMENT", &[self.storey_placement.into(), rel.into()])
+        self.w.add(
+            "IFCLOCALPLACEMENT",
+            &[self.storey_placement.into(), rel.into()],
+        )
     }
 
     /// IfcProductDefinitionShape holding one 'Body' IfcShapeRepresentation of `items`
@@ -601,9 +717,17 @@ impl IfcModel {
     pub fn body_shape(&mut self, rep_type: &str, items: &[Id]) -> Result<Id, StepError> {
         let rep = self.w.add(
             "IFCSHAPEREPRESENTATION",
-            &[self.body_context.into(), Value::str("Body"), Value::str(rep_type), Value::refs(items)],
+            &[
+                self.body_context.into(),
+                Value::str("Body"),
+                Value::str(rep_type),
+                Value::refs(items),
+            ],
         )?;
-        self.w.add("IFCPRODUCTDEFINITIONSHAPE", &[Value::Null, Value::Null, Value::refs(&[rep])])
+        self.w.add(
+            "IFCPRODUCTDEFINITIONSHAPE",
+            &[Value::Null, Value::Null, Value::refs(&[rep])],
+        )
     }
 
     /// Records `product` as contained in the storey (written by [`IfcModel::finish`]).
@@ -616,25 +740,58 @@ impl IfcModel {
         let guid = self.next_guid("aggregates");
         self.w.add(
             "IFCRELAGGREGATES",
-            &[guid, self.owner_history.into(), Value::Null, Value::Null, whole.into(), Value::refs(parts)],
+            &[
+                guid,
+                self.owner_history.into(),
+                Value::Null,
+                Value::Null,
+                whole.into(),
+                Value::refs(parts),
+            ],
         )
     }
 
     /// An IfcPropertySet of single values attached to `objects` by IfcRelDefinesByProperties.
-    pub fn add_property_set(&mut self, objects: &[Id], name: &str, props: &[(String, PropertyValue)]) -> Result<Id, StepError> {
+    pub fn add_property_set(
+        &mut self,
+        objects: &[Id],
+        name: &str,
+        props: &[(String, PropertyValue)],
+    ) -> Result<Id, StepError> {
         let mut ids = Vec::with_capacity(props.len());
         for (pname, v) in props {
-            ids.push(self.w.add("IFCPROPERTYSINGLEVALUE", &[Value::str(pname.clone()), Value::Null, v.to_value(), Value::Null])?);
+            ids.push(self.w.add(
+                "IFCPROPERTYSINGLEVALUE",
+                &[
+                    Value::str(pname.clone()),
+                    Value::Null,
+                    v.to_value(),
+                    Value::Null,
+                ],
+            )?);
         }
         let guid = self.next_guid("pset");
         let pset = self.w.add(
             "IFCPROPERTYSET",
-            &[guid, self.owner_history.into(), Value::str(name), Value::Null, Value::refs(&ids)],
+            &[
+                guid,
+                self.owner_history.into(),
+                Value::str(name),
+                Value::Null,
+                Value::refs(&ids),
+            ],
         )?;
         let guid = self.next_guid("defines");
         self.w.add(
             "IFCRELDEFINESBYPROPERTIES",
-            &[guid, self.owner_history.into(), Value::Null, Value::Null, Value::refs(objects), pset.into()],
+            &[
+                guid,
+                self.owner_history.into(),
+                Value::Null,
+                Value::Null,
+                Value::refs(objects),
+                pset.into(),
+            ],
         )?;
         Ok(pset)
     }
@@ -646,7 +803,14 @@ impl IfcModel {
             let contained = std::mem::take(&mut self.contained);
             self.w.add(
                 "IFCRELCONTAINEDINSPATIALSTRUCTURE",
-                &[guid, self.owner_history.into(), Value::Null, Value::Null, Value::refs(&contained), self.storey.into()],
+                &[
+                    guid,
+                    self.owner_history.into(),
+                    Value::Null,
+                    Value::Null,
+                    Value::refs(&contained),
+                    self.storey.into(),
+                ],
             )?;
         }
         let header = StepHeader {
@@ -674,7 +838,12 @@ pub fn iso8601_utc(secs: i64) -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}", rem / 3600, (rem % 3600) / 60, rem % 60)
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}",
+        rem / 3600,
+        (rem % 3600) / 60,
+        rem % 60
+    )
 }
 
 #[cfg(test)]
@@ -701,7 +870,9 @@ mod tests {
     #[test]
     fn non_finite_is_an_error_not_a_broken_file() {
         let mut w = StepWriter::new();
-        let e = w.add("IFCCARTESIANPOINT", &[Value::reals(&[0.0, f64::INFINITY])]).unwrap_err();
+        let e = w
+            .add("IFCCARTESIANPOINT", &[Value::reals(&[0.0, f64::INFINITY])])
+            .unwrap_err();
         assert!(matches!(e, StepError::NonFinite { .. }));
         assert!(w.is_empty());
         assert!(w.add("IFC WALL", &[]).is_err());
@@ -724,21 +895,52 @@ mod tests {
 
     #[test]
     fn model_has_the_spatial_hierarchy() {
-        let mut m = IfcModel::new(ProjectInfo { name: "Test 'q'".into(), ..Default::default() }).unwrap();
-        let pl = m.local_placement([1.0, 2.0, 3.0], Some([0.0, 0.0, 1.0]), None).unwrap();
+        let mut m = IfcModel::new(ProjectInfo {
+            name: "Test 'q'".into(),
+            ..Default::default()
+        })
+        .unwrap();
+        let pl = m
+            .local_placement([1.0, 2.0, 3.0], Some([0.0, 0.0, 1.0]), None)
+            .unwrap();
         let guid = m.next_guid("proxy");
         let oh = m.owner_history;
         let p = m
             .writer()
-            .add("IFCBUILDINGELEMENTPROXY", &[guid, oh.into(), Value::str("x"), Value::Null, Value::Null, pl.into(), Value::Null, Value::Null, Value::Null])
+            .add(
+                "IFCBUILDINGELEMENTPROXY",
+                &[
+                    guid,
+                    oh.into(),
+                    Value::str("x"),
+                    Value::Null,
+                    Value::Null,
+                    pl.into(),
+                    Value::Null,
+                    Value::Null,
+                    Value::Null,
+                ],
+            )
             .unwrap();
         m.contain_in_storey(p);
-        m.add_property_set(&[p], "Pset_Test", &[("Width".into(), PropertyValue::Length(0.1))]).unwrap();
+        m.add_property_set(
+            &[p],
+            "Pset_Test",
+            &[("Width".into(), PropertyValue::Length(0.1))],
+        )
+        .unwrap();
         let text = m.finish("t.ifc").unwrap();
         assert!(text.starts_with("ISO-10303-21;\nHEADER;"));
         assert!(text.contains("FILE_SCHEMA(('IFC4'));"));
         assert!(text.contains("'Test ''q'''"));
-        for e in ["IFCPROJECT(", "IFCSITE(", "IFCBUILDING(", "IFCBUILDINGSTOREY(", "IFCRELCONTAINEDINSPATIALSTRUCTURE(", "IFCLENGTHMEASURE(0.1)"] {
+        for e in [
+            "IFCPROJECT(",
+            "IFCSITE(",
+            "IFCBUILDING(",
+            "IFCBUILDINGSTOREY(",
+            "IFCRELCONTAINEDINSPATIALSTRUCTURE(",
+            "IFCLENGTHMEASURE(0.1)",
+        ] {
             assert!(text.contains(e), "{e} missing");
         }
         assert_eq!(text.matches("IFCRELAGGREGATES(").count(), 3);

@@ -2,8 +2,11 @@
 
 pub mod morphology;
 pub mod nav2;
+pub mod preview;
+pub mod raster;
 pub mod raycast;
 pub mod rooms;
+pub mod ros;
 
 use serde::{Deserialize, Serialize};
 
