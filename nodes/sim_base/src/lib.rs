@@ -1,1 +1,72 @@
-//! The sim_base node's algorithm, usable without DDS.
+//! The sim_base node's algorithm, usable without DDS: a simulated Clearpath Ridgeback with
+//! its front Hokuyo UST-10LX in a world made of the BIM map plus hidden obstacles.
+//!
+//! - [`world`]: map + hidden boxes/cylinders (YAML) or a PGM layer + walking people.
+//! - [`robot`]: footprint, laser mount and static transforms from the bundled URDF.
+//! - [`plan`]: clearance and A* paths for the footprint.
+//! - [`sim`]: motion at Ridgeback limits, odometry drift, localization faults, scans.
+//! - [`laser`]: the UST-10LX model.
+//!
+//! Deterministic: the same seed, world and goals give the same ticks.
+
+pub mod laser;
+pub mod plan;
+pub mod robot;
+pub mod sim;
+pub mod world;
+
+pub use laser::LaserSpec;
+pub use robot::RobotModel;
+pub use sim::{LocalizationFault, NavState, OdomDrift, Pose2, SimParams, Simulator, Tick};
+pub use world::{Shape, Walker, World, WorldSpec};
+
+/// What the simulator rejects.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The world file or its parts are invalid.
+    #[error("world: {0}")]
+    World(String),
+    /// The robot description is unusable.
+    #[error("robot description: {0}")]
+    Robot(String),
+    /// No path to a goal, or a pose in collision.
+    #[error("navigation: {0}")]
+    Plan(String),
+    /// A parameter is out of range.
+    #[error("parameter {0}")]
+    Param(String),
+}
+
+/// Drives to each goal in turn, collecting every tick, until all are reached or
+/// `timeout_s` of simulated time passes on one goal.
+pub fn drive_route(
+    sim: &mut Simulator,
+    goals: &[Pose2],
+    timeout_s: f64,
+) -> Result<Vec<Tick>, SimError> {
+    let mut ticks = Vec::new();
+    for (k, g) in goals.iter().enumerate() {
+        sim.set_goal(*g)?;
+        let t0 = sim.time();
+        loop {
+            let tick = sim.step();
+            let reached = tick.nav == NavState::Reached;
+            let failed = tick.nav == NavState::Failed;
+            ticks.push(tick);
+            if failed {
+                return Err(SimError::Plan(format!(
+                    "goal {k} {g:?} aborted: the footprint is wedged"
+                )));
+            }
+            if reached {
+                break;
+            }
+            if sim.time() - t0 > timeout_s {
+                return Err(SimError::Plan(format!(
+                    "goal {k} {g:?} not reached within {timeout_s} s"
+                )));
+            }
+        }
+    }
+    Ok(ticks)
+}

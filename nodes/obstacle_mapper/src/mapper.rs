@@ -1,0 +1,413 @@
+//! The obstacle mapper: gate each scan by its wall-hit ratio, integrate the accepted ones.
+
+use bimscan_maps::grid::{OccupancyGrid, OCCUPIED};
+use nalgebra::{Isometry3, Point3};
+use serde::{Deserialize, Serialize};
+
+use crate::blobs::{self, Blob};
+use crate::layer::{EvidenceLayer, EvidenceParams};
+use crate::raster;
+use crate::MapperError;
+
+/// Which cells count as "on the wall" for the gate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum GateBand {
+    /// The occupied cells dilated by `wall_band_m`, as in the paper (Fig. 4b).
+    Dilated,
+    /// Only cells within `wall_band_m` of a wall surface (dilated walls minus their core):
+    /// a misplaced scan whose returns land inside a thick wall no longer counts as on the
+    /// wall, which doubles the gate's sensitivity to shifts towards walls.
+    #[default]
+    Surface,
+}
+
+/// Everything the mapper can be tuned with (ROS parameters of the node).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MapperParams {
+    /// Map frame (REP-105 `map`).
+    pub map_frame: String,
+    /// Odometry frame.
+    pub odom_frame: String,
+    /// Robot base frame.
+    pub base_frame: String,
+    /// Laser frame; empty means the scan header's `frame_id` (Clearpath's ROS 1 stack says
+    /// `front_laser`, its ROS 2 stack `lidar2d_0_laser`).
+    pub laser_frame: String,
+    /// Dilation of the map's occupied cells (m) that forms the wall band.
+    pub wall_band_m: f64,
+    /// Which band the gate counts returns in.
+    pub gate_band: GateBand,
+    /// Accept a scan when its wall-hit ratio is at least this.
+    pub gate_threshold: f64,
+    /// ... and when at least this many returns are valid.
+    pub min_valid_returns: usize,
+    /// Returns farther than this (m) are used for the gate but not integrated: their
+    /// endpoint error grows with range.
+    pub max_integration_range_m: f64,
+    /// Rays without a return (inf or beyond `range_max`) clear this far (m); 0 disables.
+    pub no_return_clear_m: f64,
+    /// Clearing along a ray stops this far (m) before its return: range noise along a
+    /// glancing ray must not erase the cell that was really hit (≈ 3σ of the range noise).
+    pub clear_margin_m: f64,
+    /// Log-odds evidence parameters.
+    pub evidence: EvidenceParams,
+    /// Obstacle blobs need at least this many seen cells.
+    pub min_blob_cells: usize,
+}
+
+impl Default for MapperParams {
+    fn default() -> Self {
+        Self {
+            map_frame: "map".into(),
+            odom_frame: "odom".into(),
+            base_frame: "base_link".into(),
+            laser_frame: String::new(),
+            wall_band_m: 0.075,
+            gate_band: GateBand::Surface,
+            gate_threshold: 0.75,
+            min_valid_returns: 100,
+            max_integration_range_m: 8.0,
+            no_return_clear_m: 0.0,
+            clear_margin_m: 0.04,
+            evidence: EvidenceParams::default(),
+            min_blob_cells: 3,
+        }
+    }
+}
+
+impl MapperParams {
+    /// Checks ranges, naming the first parameter that is out of range.
+    pub fn validate(&self) -> Result<(), MapperError> {
+        let bad = |name: &str, reason: &str| {
+            Err(MapperError::BadParam {
+                name: name.into(),
+                reason: reason.into(),
+            })
+        };
+        let e = &self.evidence;
+        if !(self.wall_band_m.is_finite() && self.wall_band_m >= 0.0 && self.wall_band_m <= 2.0) {
+            return bad("wall_band_m", "must be within 0..=2 m");
+        }
+        if !(0.0..=1.0).contains(&self.gate_threshold) {
+            return bad("gate_threshold", "must be within 0..=1");
+        }
+        if !(self.max_integration_range_m.is_finite() && self.max_integration_range_m > 0.0) {
+            return bad("max_integration_range_m", "must be a positive number");
+        }
+        if !(self.no_return_clear_m.is_finite() && self.no_return_clear_m >= 0.0) {
+            return bad("no_return_clear_m", "must be a non-negative number");
+        }
+        if !(self.clear_margin_m.is_finite() && self.clear_margin_m >= 0.0) {
+            return bad("clear_margin_m", "must be a non-negative number");
+        }
+        if !(e.hit > 0.0 && e.miss > 0.0 && e.hit.is_finite() && e.miss.is_finite()) {
+            return bad("evidence.hit/miss", "must be positive numbers");
+        }
+        if !(e.min < 0.0 && e.max > 0.0 && e.min_evidence > 0.0 && e.min_evidence <= e.max) {
+            return bad("evidence", "needs min < 0 < min_evidence <= max");
+        }
+        if !(e.min_persistence_s.is_finite() && e.min_persistence_s >= 0.0) {
+            return bad(
+                "evidence.min_persistence_s",
+                "must be a non-negative number",
+            );
+        }
+        if self.min_blob_cells == 0 {
+            return bad("min_blob_cells", "must be at least 1");
+        }
+        for (name, v) in [
+            ("map_frame", &self.map_frame),
+            ("odom_frame", &self.odom_frame),
+            ("base_frame", &self.base_frame),
+        ] {
+            if v.is_empty() {
+                return bad(name, "must not be empty");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A laser scan as the mapper needs it (the fields of `sensor_msgs/LaserScan`).
+#[derive(Debug, Clone, Copy)]
+pub struct Scan<'a> {
+    /// Header stamp in seconds.
+    pub stamp: f64,
+    /// Angle of the first beam (rad, laser frame).
+    pub angle_min: f32,
+    /// Angle between beams (rad).
+    pub angle_increment: f32,
+    /// Shortest valid range (m).
+    pub range_min: f32,
+    /// Longest valid range (m).
+    pub range_max: f32,
+    /// One range per beam (m); NaN or out of [range_min, range_max] is not a return.
+    pub ranges: &'a [f32],
+}
+
+/// The gate's verdict on one scan.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GateResult {
+    /// Header stamp in seconds.
+    pub stamp: f64,
+    /// Returns within the wall band / valid returns (0 with no valid return).
+    pub ratio: f64,
+    /// Valid returns.
+    pub valid: usize,
+    /// Returns on the wall band.
+    pub on_wall: usize,
+    /// True when the scan was integrated.
+    pub accepted: bool,
+}
+
+/// Counters for diagnostics.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GateStats {
+    /// Scans seen by the gate.
+    pub scans: u64,
+    /// Scans integrated.
+    pub accepted: u64,
+    /// Scans rejected by the ratio or by too few valid returns.
+    pub rejected: u64,
+}
+
+/// The mapper state for one map.
+#[derive(Debug, Clone)]
+pub struct ObstacleMapper {
+    params: MapperParams,
+    map: OccupancyGrid,
+    /// Cells near or in walls: returns there are walls, never obstacle evidence.
+    band: Vec<bool>,
+    /// Cells whose returns count as on the wall for the ratio.
+    gate_band: Vec<bool>,
+    layer: EvidenceLayer,
+    stats: GateStats,
+    endpoints: Vec<(f64, f64, Option<usize>, bool)>,
+}
+
+impl ObstacleMapper {
+    /// A mapper on `map` (the BIM map in frame `params.map_frame`).
+    pub fn new(map: OccupancyGrid, params: MapperParams) -> Result<Self, MapperError> {
+        params.validate()?;
+        let g = map.geometry;
+        if g.is_empty()
+            || map.data.len() != g.len()
+            || !(g.resolution.is_finite() && g.resolution > 0.0)
+        {
+            return Err(MapperError::BadMap(format!(
+                "{}x{} cells at resolution {} with {} values",
+                g.width,
+                g.height,
+                g.resolution,
+                map.data.len()
+            )));
+        }
+        let band = raster::wall_band(&map, params.wall_band_m);
+        let gate_band = match params.gate_band {
+            GateBand::Dilated => band.clone(),
+            GateBand::Surface => raster::wall_surface_band(&map, params.wall_band_m),
+        };
+        let layer = EvidenceLayer::new(g.len(), params.evidence);
+        Ok(Self {
+            params,
+            map,
+            band,
+            gate_band,
+            layer,
+            stats: GateStats::default(),
+            endpoints: Vec::new(),
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &MapperParams {
+        &self.params
+    }
+
+    /// The BIM map.
+    pub fn map(&self) -> &OccupancyGrid {
+        &self.map
+    }
+
+    /// True when cell `index` is in the wall band.
+    pub fn in_wall_band(&self, index: usize) -> bool {
+        self.band[index]
+    }
+
+    /// Gate counters.
+    pub fn stats(&self) -> GateStats {
+        self.stats
+    }
+
+    /// The evidence layer (read-only).
+    pub fn layer(&self) -> &EvidenceLayer {
+        &self.layer
+    }
+
+    /// Forgets all obstacle evidence and the counters (the node's reset service).
+    pub fn reset(&mut self) {
+        self.layer.reset();
+        self.stats = GateStats::default();
+    }
+
+    /// Gates `scan` taken with the laser at `map_t_laser` and integrates it if accepted.
+    pub fn process(
+        &mut self,
+        scan: &Scan<'_>,
+        map_t_laser: &Isometry3<f64>,
+    ) -> Result<GateResult, MapperError> {
+        if !(scan.angle_increment.is_finite()
+            && scan.angle_min.is_finite()
+            && scan.range_max.is_finite())
+        {
+            return Err(MapperError::BadScan(
+                "angle_min, angle_increment and range_max must be finite".into(),
+            ));
+        }
+        if !(scan.range_min >= 0.0 && scan.range_max > scan.range_min) {
+            return Err(MapperError::BadScan(format!(
+                "range_min {} / range_max {} are not an interval",
+                scan.range_min, scan.range_max
+            )));
+        }
+        let g = self.map.geometry;
+        let origin = map_t_laser.translation.vector;
+        let (ox, oy) = (origin.x, origin.y);
+        self.endpoints.clear();
+        let mut on_wall = 0usize;
+        for (k, &r) in scan.ranges.iter().enumerate() {
+            let angle = scan.angle_min as f64 + k as f64 * scan.angle_increment as f64;
+            let valid = r.is_finite() && r >= scan.range_min && r <= scan.range_max;
+            let reach = if valid {
+                r as f64
+            } else if r.is_infinite() && r > 0.0 || (r.is_finite() && r > scan.range_max) {
+                // No return: free space up to range_max (used for clearing only).
+                -(scan.range_max as f64)
+            } else {
+                continue; // NaN or below range_min: nothing known along this beam
+            };
+            let p = map_t_laser
+                * Point3::new(reach.abs() * angle.cos(), reach.abs() * angle.sin(), 0.0);
+            let cell = g.cell_of(p.x, p.y).map(|(c, rr)| rr * g.width + c);
+            if valid && cell.is_some_and(|i| self.gate_band[i]) {
+                on_wall += 1;
+            }
+            self.endpoints.push((p.x, p.y, cell, valid));
+        }
+        let valid = self.endpoints.iter().filter(|e| e.3).count();
+        let ratio = if valid == 0 {
+            0.0
+        } else {
+            on_wall as f64 / valid as f64
+        };
+        let accepted =
+            valid >= self.params.min_valid_returns && ratio >= self.params.gate_threshold;
+        self.stats.scans += 1;
+        if accepted {
+            self.stats.accepted += 1;
+            self.integrate(scan.stamp, ox, oy);
+        } else {
+            self.stats.rejected += 1;
+        }
+        Ok(GateResult {
+            stamp: scan.stamp,
+            ratio,
+            valid,
+            on_wall,
+            accepted,
+        })
+    }
+
+    fn integrate(&mut self, stamp: f64, ox: f64, oy: f64) {
+        let g = self.map.geometry;
+        let max_r = self.params.max_integration_range_m;
+        let clear_r = self.params.no_return_clear_m;
+        self.layer.begin_scan();
+        for &(x, y, cell, valid) in &self.endpoints {
+            if let (true, Some(i)) = (valid, cell) {
+                let d = (x - ox).hypot(y - oy);
+                if d <= max_r && !self.band[i] {
+                    self.layer.mark_hit(i);
+                }
+            }
+        }
+        for (k, &(x, y, _, valid)) in self.endpoints.iter().enumerate() {
+            let d = (x - ox).hypot(y - oy);
+            let limit = if valid {
+                (d - self.glancing_margin(k, x - ox, y - oy, d)).min(max_r)
+            } else {
+                clear_r.min(d)
+            };
+            if limit <= 0.0 {
+                continue;
+            }
+            let s = limit / d;
+            let (ex, ey) = (ox + (x - ox) * s, oy + (y - oy) * s);
+            let layer = &mut self.layer;
+            let band = &self.band;
+            raster::traverse(&g, ox, oy, ex, ey, |i| {
+                if !band[i] {
+                    layer.miss(i);
+                }
+                true
+            });
+        }
+        self.layer.end_scan(stamp);
+    }
+
+    /// How far before return `k` its ray stops clearing. A ray meeting a surface at a
+    /// glancing angle runs inside the surface's cells for `margin / sin(angle)` before its
+    /// return (pose noise moves the surface across the ray), so the margin grows with
+    /// 1/sin of the angle between the ray and the surface, estimated from the neighbouring
+    /// returns; capped at 10 margins.
+    fn glancing_margin(&self, k: usize, rx: f64, ry: f64, d: f64) -> f64 {
+        let m = self.params.clear_margin_m;
+        let (Some(a), Some(b)) = (
+            k.checked_sub(1).and_then(|j| self.endpoints.get(j)),
+            self.endpoints.get(k + 1),
+        ) else {
+            return m;
+        };
+        if !(a.3 && b.3) {
+            return m;
+        }
+        let (tx, ty) = (b.0 - a.0, b.1 - a.1);
+        let t = tx.hypot(ty);
+        // Neighbours on different surfaces (an edge) say nothing about this one.
+        if t < 1e-9 || t > 0.1 + 0.02 * d {
+            return m;
+        }
+        let sin = ((rx * ty - ry * tx) / (d * t)).abs();
+        m / sin.max(0.1)
+    }
+
+    /// Cells currently judged obstacles (before blob filtering).
+    pub fn obstacle_cells(&self) -> Vec<bool> {
+        (0..self.layer.len())
+            .map(|i| !self.band[i] && self.layer.is_obstacle(i))
+            .collect()
+    }
+
+    /// Obstacle blobs of at least `min_blob_cells` cells, enclosed holes filled.
+    pub fn blobs(&self) -> Vec<Blob> {
+        blobs::extract(
+            &self.map.geometry,
+            &self.obstacle_cells(),
+            self.params.min_blob_cells,
+        )
+    }
+
+    /// The BIM map with the blobs' cells (seen and enclosed) set occupied; same grid.
+    pub fn map_updated(&self) -> (OccupancyGrid, Vec<Blob>) {
+        let blobs = self.blobs();
+        let mut out = self.map.clone();
+        for b in &blobs {
+            for &i in b.cells.iter().chain(b.filled.iter()) {
+                out.data[i] = OCCUPIED;
+            }
+        }
+        (out, blobs)
+    }
+}
