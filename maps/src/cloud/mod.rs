@@ -10,6 +10,9 @@
 //! | load any file (by extension) | [`io::read_cloud`] → `(PointCloud, LoadReport)`; NaN/inf dropped and counted in the report |
 //! | PLY in/out | [`io::ply::read_ply`], [`io::ply::write_ply`] with [`io::ply::PlyWriteOptions`] (`segment` int per point, normals) |
 //! | XYZ text | [`io::xyz::read_xyz`], [`io::xyz::write_xyz`] |
+//! | PCD | [`io::pcd::read_pcd`], [`io::pcd::write_pcd`] (ascii, binary, binary_compressed/LZF) |
+//! | E57 | [`io::e57::read_e57`]: all scans, poses applied, spherical→cartesian; scanner positions in `LoadReport::scan_origins` |
+//! | LAS/LAZ | [`io::las::read_las`]; large coordinates shifted, shift in `LoadReport::origin_shift` |
 //! | k-NN | [`KnnIndex::build`], [`KnnIndex::nearest`], [`KnnIndex::within_radius`], [`KnnIndex::batch_nearest`] → [`KnnTable`] |
 //! | normals + curvature | [`normals::estimate_normals`] with [`normals::NormalParams`] → [`normals::Normals`] (curvature = λ0/(λ0+λ1+λ2)) |
 //! | region growing | [`region_growing::region_growing`] with [`region_growing::RegionGrowingParams`] → [`region_growing::Segmentation`] (labels, -1 = none; segments as index lists) |
@@ -34,6 +37,7 @@ pub mod normals;
 pub mod pca;
 pub mod plane;
 pub mod region_growing;
+pub mod ros;
 pub mod tiles;
 pub mod voxel;
 

@@ -11,9 +11,13 @@ pub(crate) fn decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, Strin
         if ctrl < 32 {
             // Literal run of ctrl + 1 bytes.
             let len = ctrl + 1;
-            let lit = input.get(ip..ip + len).ok_or("literal run past the end of the compressed data")?;
+            let lit = input
+                .get(ip..ip + len)
+                .ok_or("literal run past the end of the compressed data")?;
             if out.len() + len > expected {
-                return Err(format!("data decompresses to more than the announced {expected} bytes"));
+                return Err(format!(
+                    "data decompresses to more than the announced {expected} bytes"
+                ));
             }
             out.extend_from_slice(lit);
             ip += len;
@@ -29,10 +33,14 @@ pub(crate) fn decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, Strin
             let back = ((ctrl & 0x1f) << 8) + low + 1;
             let len = len + 2;
             if back > out.len() {
-                return Err(format!("back reference {back} bytes before the start of the output"));
+                return Err(format!(
+                    "back reference {back} bytes before the start of the output"
+                ));
             }
             if out.len() + len > expected {
-                return Err(format!("data decompresses to more than the announced {expected} bytes"));
+                return Err(format!(
+                    "data decompresses to more than the announced {expected} bytes"
+                ));
             }
             let from = out.len() - back;
             // Overlapping copies repeat the pattern, so copy byte by byte.
@@ -43,7 +51,10 @@ pub(crate) fn decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, Strin
         }
     }
     if out.len() != expected {
-        return Err(format!("data decompresses to {} bytes, header announces {expected}", out.len()));
+        return Err(format!(
+            "data decompresses to {} bytes, header announces {expected}",
+            out.len()
+        ));
     }
     Ok(out)
 }
@@ -65,10 +76,15 @@ pub(crate) fn compress(input: &[u8]) -> Vec<u8> {
     };
     let mut ip = 0;
     while ip + 2 < input.len() {
-        let h = ((input[ip] as usize) << 16 | (input[ip + 1] as usize) << 8 | input[ip + 2] as usize).wrapping_mul(2654435761) >> (32 - HLOG) & ((1 << HLOG) - 1);
+        let h =
+            ((input[ip] as usize) << 16 | (input[ip + 1] as usize) << 8 | input[ip + 2] as usize)
+                .wrapping_mul(2654435761)
+                >> (32 - HLOG)
+                & ((1 << HLOG) - 1);
         let cand = table[h];
         table[h] = ip;
-        if cand != usize::MAX && ip - cand <= MAX_OFF && input[cand..cand + 3] == input[ip..ip + 3] {
+        if cand != usize::MAX && ip - cand <= MAX_OFF && input[cand..cand + 3] == input[ip..ip + 3]
+        {
             let max = (input.len() - ip).min(MAX_REF);
             let mut len = 3;
             while len < max && input[cand + len] == input[ip + len] {

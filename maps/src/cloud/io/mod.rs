@@ -2,6 +2,10 @@
 //! module per format. Every reader returns a [`LoadReport`] beside the cloud: points with a NaN
 //! or infinite coordinate are dropped and counted there, never silently kept or lost.
 
+pub mod e57;
+pub mod las;
+mod lzf;
+pub mod pcd;
 pub mod ply;
 mod text;
 pub mod xyz;
@@ -15,6 +19,12 @@ use std::path::Path;
 pub enum CloudFormat {
     /// Stanford PLY, ascii or binary.
     Ply,
+    /// PCL's PCD, ascii, binary or binary_compressed.
+    Pcd,
+    /// ASTM E57 (all scans, poses applied).
+    E57,
+    /// ASPRS LAS or LAZ.
+    Las,
     /// Whitespace/comma separated text: `x y z [intensity] [r g b]` per line (.xyz, .txt, .pts).
     Xyz,
 }
@@ -29,6 +39,9 @@ impl CloudFormat {
             .unwrap_or_default();
         match ext.as_str() {
             "ply" => Ok(Self::Ply),
+            "pcd" => Ok(Self::Pcd),
+            "e57" => Ok(Self::E57),
+            "las" | "laz" => Ok(Self::Las),
             "xyz" | "txt" | "pts" | "asc" | "csv" => Ok(Self::Xyz),
             _ => Err(CloudError::UnsupportedFormat(path.to_owned())),
         }
@@ -53,6 +66,9 @@ pub struct LoadReport {
     /// Offset subtracted from every coordinate to keep `f32` precision (large georeferenced
     /// coordinates); add it back to get file coordinates. Zero when none was needed.
     pub origin_shift: [f64; 3],
+    /// Scanner positions in the cloud's frame when the file records them (E57 scan poses, the
+    /// PCD VIEWPOINT): viewpoints for normal orientation. Empty when unknown.
+    pub scan_origins: Vec<[f64; 3]>,
 }
 
 impl LoadReport {
@@ -71,6 +87,7 @@ impl LoadReport {
             invalid_flagged: 0,
             scans: 1,
             origin_shift: [0.0; 3],
+            scan_origins: Vec::new(),
         }
     }
 }
@@ -81,6 +98,9 @@ pub fn read_cloud(path: impl AsRef<Path>) -> CloudResult<(PointCloud, LoadReport
     match CloudFormat::from_path(path)? {
         CloudFormat::Ply => ply::read_ply(path),
         CloudFormat::Xyz => xyz::read_xyz(path),
+        CloudFormat::Pcd => pcd::read_pcd(path),
+        CloudFormat::E57 => e57::read_e57(path),
+        CloudFormat::Las => las::read_las(path),
     }
 }
 

@@ -2,6 +2,7 @@
 //! `../shared/data/pointclouds`, and malformed inputs.
 
 mod common;
+mod io_formats;
 mod io_ply;
 mod knn_normals;
 mod segmentation;
