@@ -48,6 +48,7 @@
 pub mod cdr;
 pub mod geometry;
 pub mod grid;
+pub mod hash;
 pub mod pointcloud;
 pub mod sample;
 pub mod time;

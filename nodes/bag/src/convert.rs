@@ -73,13 +73,20 @@ pub fn convert(
             (true, Some(info)) => ("ros2msg".to_string(), (info.schema_text)().to_string()),
             _ => (t.schema_encoding.clone(), t.schema_text.clone()),
         };
+        let hash = match (
+            t.type_hash.is_empty(),
+            bimscan_msgs::hash::type_hash(&t.type_name),
+        ) {
+            (true, Some(h)) => h,
+            _ => t.type_hash.clone(),
+        };
         writer.add_topic_with_schema(
             &t.name,
             &t.type_name,
             &enc,
             &text,
             &t.offered_qos_profiles,
-            &t.type_hash,
+            &hash,
         )?;
     }
     let mut stopped_by = None;

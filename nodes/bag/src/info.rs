@@ -126,7 +126,7 @@ impl fmt::Display for BagInfo {
         }
         match self.time_range {
             Some((a, b)) => {
-                let d = b - a;
+                let d = b.saturating_sub(a);
                 writeln!(
                     f,
                     "Duration:          {}.{:09}s",

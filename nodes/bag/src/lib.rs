@@ -101,3 +101,36 @@ impl BagError {
         }
     }
 }
+
+/// Everything a reader does with an untrusted file, for the fuzz target and the robustness
+/// test: open, list topics, read every message (decoding known types), run the full check.
+/// Returns the number of messages read; must never panic.
+pub fn fuzz_one(path: &Path) -> u64 {
+    let Ok(r) = BagReader::open(path) else {
+        return 0;
+    };
+    let _ = r.topics();
+    let _ = r.files();
+    let _ = info::info(path).map(|i| i.to_string());
+    let mut n = 0;
+    if let Ok(it) = r.messages(MessageFilter::default()) {
+        for m in it {
+            let Ok(m) = m else { break };
+            let _ = bimscan_msgs::check_cdr(&m.topic.type_name, &m.data);
+            n += 1;
+        }
+    }
+    let window = MessageFilter {
+        start: Some(1),
+        end: Some(u64::MAX / 2),
+        ..MessageFilter::default()
+    };
+    if let Ok(it) = r.messages(window) {
+        for m in it {
+            if m.is_err() {
+                break;
+            }
+        }
+    }
+    n
+}

@@ -237,6 +237,12 @@ pub struct FileSummary {
 struct McapFile {
     path: PathBuf,
     map: memmap2::Mmap,
+    /// Bytes that are safe to hand to the mcap crate: up to the first chunk whose header
+    /// claims an impossible size (the crate would try to allocate it and abort).
+    safe_len: usize,
+    /// Largest record the linear reader accepts: the file size or the largest (plausible)
+    /// uncompressed chunk, so a corrupt length inside a chunk cannot make it allocate more.
+    record_limit: usize,
     profile: String,
     library: String,
     summary: Option<mcap::Summary>,
@@ -421,7 +427,7 @@ impl BagReader {
         r.or_else(|| {
             let m = self.metadata.as_ref()?;
             let s = m.starting_time.nanoseconds_since_epoch;
-            (m.message_count > 0).then_some((s, s + m.duration.nanoseconds))
+            (m.message_count > 0).then_some((s, s.saturating_add(m.duration.nanoseconds)))
         })
     }
 
@@ -492,7 +498,7 @@ impl BagReader {
                 continue;
             }
             let mut n = 0u64;
-            match mcap::MessageStream::new_with_options(&f.map, Options::ValidateChunkCrcs.into()) {
+            match Ok::<_, mcap::McapError>(f.linear(true)) {
                 Err(e) => problems.push(Problem::Corrupt {
                     file: f.path.clone(),
                     detail: e.to_string(),
@@ -530,9 +536,8 @@ impl BagReader {
             }
         }
         for f in self.files.iter().filter(|f| f.summary.is_none()) {
-            if let Ok(stream) =
-                mcap::MessageStream::new_with_options(&f.map, Options::IgnoreEndMagic.into())
             {
+                let stream = f.linear(false);
                 for m in stream.map_while(Result::ok) {
                     check_decode(&m.channel, &m.data, &mut decode_fail);
                 }
@@ -612,6 +617,8 @@ impl McapFile {
         }
         let mut f = McapFile {
             path: path.to_path_buf(),
+            safe_len: map.len(),
+            record_limit: map.len(),
             map,
             profile: String::new(),
             library: String::new(),
@@ -623,6 +630,19 @@ impl McapFile {
             rosbag2: None,
             problems: Vec::new(),
         };
+        let mut max_chunk = 0u64;
+        let bad_chunk = first_implausible_chunk(&f.map, &mut max_chunk);
+        f.record_limit = f
+            .map
+            .len()
+            .max(usize::try_from(max_chunk).unwrap_or(usize::MAX));
+        if let Some((offset, detail)) = bad_chunk {
+            f.safe_len = offset;
+            f.problems.push(Problem::Corrupt {
+                file: f.path.clone(),
+                detail: format!("{detail}; data from offset {offset} on is ignored"),
+            });
+        }
         f.scan_top_level();
         if let Some(detail) = summary_crc_problem(&f.map) {
             f.problems.push(Problem::Corrupt {
@@ -630,11 +650,11 @@ impl McapFile {
                 detail,
             });
         }
-        let summary = guard(|| mcap::Summary::read(&f.map));
+        let summary = guard(|| mcap::Summary::read(f.data()));
         match summary {
             // Without Statistics the counts are unknown (and rosbag2 refuses such files):
             // scan instead.
-            Ok(Some(s)) if s.stats.is_some() => {
+            Ok(Some(s)) if s.stats.is_some() && chunk_indexes_plausible(&s, f.map.len()) => {
                 let stats_ids = s
                     .stats
                     .iter()
@@ -669,7 +689,9 @@ impl McapFile {
                 f.scan_messages(false);
             }
             Err(e) => {
-                let footer_ok = f.map.len() >= 16 && &f.map[f.map.len() - 8..] == MAGIC;
+                let footer_ok = f.safe_len == f.map.len()
+                    && f.map.len() >= 16
+                    && &f.map[f.map.len() - 8..] == MAGIC;
                 if footer_ok {
                     f.problems.push(Problem::Corrupt {
                         file: f.path.clone(),
@@ -704,11 +726,20 @@ impl McapFile {
         Ok(f)
     }
 
+    fn data(&self) -> &[u8] {
+        &self.map[..self.safe_len]
+    }
+
+    fn linear(&self, validate_crcs: bool) -> Linear<'_> {
+        linear_reader(self.data(), self.record_limit, validate_crcs)
+    }
+
     /// Header, top-level Metadata records (the `rosbag2` one) and chunk compressions.
     fn scan_top_level(&mut self) {
-        let Ok(reader) =
-            mcap::read::LinearReader::new_with_options(&self.map, Options::IgnoreEndMagic.into())
-        else {
+        let Ok(reader) = mcap::read::LinearReader::new_with_options(
+            &self.map[..self.safe_len],
+            Options::IgnoreEndMagic.into(),
+        ) else {
             return;
         };
         for rec in reader {
@@ -761,19 +792,7 @@ impl McapFile {
 
     /// Linear scan of a file without a usable summary: channels, counts, times, damage.
     fn scan_messages(&mut self, truncated: bool) {
-        let stream = match mcap::MessageStream::new_with_options(
-            &self.map,
-            Options::IgnoreEndMagic.into(),
-        ) {
-            Ok(s) => s,
-            Err(e) => {
-                self.problems.push(Problem::Corrupt {
-                    file: self.path.clone(),
-                    detail: describe(&e),
-                });
-                return;
-            }
-        };
+        let stream = linear_reader(&self.map[..self.safe_len], self.record_limit, false);
         let mut n = 0u64;
         let mut result = None;
         for m in stream {
@@ -868,6 +887,71 @@ fn data_crc_problem(map: &[u8]) -> Option<String> {
         .then(|| format!("data section CRC mismatch (stored {saved:08x}, computed {calc:08x})"))
 }
 
+/// Largest decompressed size a chunk may claim for its compressed size: zstd's format
+/// bounds the ratio far below this; anything larger is a corrupt header.
+fn plausible_chunk(compression: &str, compressed: u64, uncompressed: u64) -> bool {
+    const MAX_CHUNK: u64 = 8 << 30;
+    match compression {
+        "" => uncompressed == compressed,
+        _ => {
+            uncompressed <= MAX_CHUNK
+                && uncompressed <= compressed.saturating_mul(1 << 16).saturating_add(1 << 20)
+        }
+    }
+}
+
+/// Walks the top-level records (without decompressing) and returns the offset and a
+/// description of the first chunk whose header is impossible.
+fn first_implausible_chunk(map: &[u8], max_chunk: &mut u64) -> Option<(usize, String)> {
+    let rd = |at: usize| -> Option<u64> {
+        Some(u64::from_le_bytes(map.get(at..at + 8)?.try_into().ok()?))
+    };
+    let mut pos = MAGIC.len();
+    while pos + 9 <= map.len() {
+        let op = map[pos];
+        let len = usize::try_from(rd(pos + 1)?).ok()?;
+        let body = pos + 9;
+        let end = body.checked_add(len)?;
+        if op == 0x06 {
+            // start u64, end u64, uncompressed_size u64, crc u32, compression string, records u64
+            let uncompressed = rd(body + 16)?;
+            let clen = u32::from_le_bytes(map.get(body + 28..body + 32)?.try_into().ok()?) as usize;
+            let comp = std::str::from_utf8(map.get(body + 32..body + 32 + clen)?).ok()?;
+            let compressed = rd(body + 32 + clen)?;
+            *max_chunk = (*max_chunk).max(uncompressed);
+            if !plausible_chunk(comp, compressed, uncompressed) {
+                return Some((pos, format!("chunk at offset {pos} claims {uncompressed} bytes from {compressed} `{comp}` bytes")));
+            }
+        }
+        if end > map.len() {
+            return None;
+        }
+        pos = end;
+    }
+    None
+}
+
+fn chunk_indexes_plausible(s: &mcap::Summary, file_len: usize) -> bool {
+    s.chunk_indexes.iter().all(|c| {
+        plausible_chunk(&c.compression, c.compressed_size, c.uncompressed_size)
+            && c.chunk_start_offset
+                .checked_add(c.chunk_length)
+                .is_some_and(|e| e <= file_len as u64)
+    })
+}
+
+type Linear<'a> = mcap::io::MessageReader<std::io::Cursor<&'a [u8]>>;
+
+/// Linear message reader with record lengths bounded by `limit` (`mcap::MessageStream` does
+/// not bound lengths inside chunks: a corrupt one makes it allocate petabytes and abort).
+fn linear_reader(data: &[u8], limit: usize, validate_crcs: bool) -> Linear<'_> {
+    let opts = mcap::sans_io::LinearReaderOptions::default()
+        .with_skip_end_magic(true)
+        .with_validate_chunk_crcs(validate_crcs)
+        .with_record_length_limit(limit);
+    mcap::io::MessageReader::new_with_options(std::io::Cursor::new(data), opts)
+}
+
 /// Runs an mcap-crate call, turning a panic inside it into an error: malformed input must
 /// never take the process down.
 fn guard<T>(f: impl FnOnce() -> mcap::McapResult<T>) -> mcap::McapResult<T> {
@@ -893,7 +977,7 @@ enum FileIter<'a> {
     },
     Linear {
         file: &'a McapFile,
-        stream: mcap::MessageStream<'a>,
+        stream: Linear<'a>,
     },
     Done,
 }
@@ -937,9 +1021,9 @@ fn open_iter<'a>(file: &'a McapFile, filter: &MessageFilter) -> FileIter<'a> {
             return FileIter::Indexed { file, reader };
         }
     }
-    match mcap::MessageStream::new_with_options(&file.map, Options::IgnoreEndMagic.into()) {
-        Ok(stream) => FileIter::Linear { file, stream },
-        Err(_) => FileIter::Done,
+    FileIter::Linear {
+        file,
+        stream: file.linear(false),
     }
 }
 

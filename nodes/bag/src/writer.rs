@@ -3,7 +3,8 @@
 //! What it writes (as rosbag2's MCAP storage plugin does, `mcap_storage.cpp`): header profile
 //! `ros2`; one `ros2msg` schema per type (the schema text from bimscan-msgs, built with
 //! rosbag2's algorithm); channels with message encoding `cdr` and metadata
-//! `offered_qos_profiles` (Jazzy YAML) + `topic_type_hash`; messages with log time = receive
+//! `offered_qos_profiles` (Jazzy YAML) + `topic_type_hash` (RIHS01, computed for every type
+//! bimscan knows); messages with log time = receive
 //! time and publish time = send time; a `rosbag2` Metadata record at open and at close;
 //! chunks (none/lz4/zstd), message indexes, chunk indexes, statistics and summary offsets.
 //!
@@ -248,13 +249,14 @@ impl BagWriter {
                 "unknown message type `{type_name}` for topic {name}: use add_topic_with_schema"
             ))
         })?;
+        let hash = bimscan_msgs::hash::type_hash(info.type_name).unwrap_or_default();
         self.add_topic_with_schema(
             name,
             info.type_name,
             "ros2msg",
             (info.schema_text)(),
             qos_yaml,
-            "",
+            &hash,
         )
     }
 
@@ -372,7 +374,15 @@ impl BagWriter {
         let known = lock(&self.shared.state).topics.contains_key(topic);
         if !known {
             let qos = crate::qos::to_yaml(&[crate::qos::QosProfile::reliable(10)]);
-            self.add_topic_with_schema(topic, T::TYPE_NAME, "ros2msg", T::schema_text(), &qos, "")?;
+            let hash = bimscan_msgs::hash::type_hash(T::TYPE_NAME).unwrap_or_default();
+            self.add_topic_with_schema(
+                topic,
+                T::TYPE_NAME,
+                "ros2msg",
+                T::schema_text(),
+                &qos,
+                &hash,
+            )?;
         }
         let cdr =
             bimscan_msgs::encode(msg).map_err(|e| BagError::Invalid(format!("{topic}: {e}")))?;
