@@ -1,0 +1,319 @@
+//! Where the robot can be: clearance, reachability from the start, footprint checks and
+//! the candidate stations.
+
+use std::collections::VecDeque;
+
+use bimscan_maps::grid::morphology::{distance_transform, Mask};
+use bimscan_maps::grid::rooms::RoomMap;
+use bimscan_maps::grid::GridGeometry;
+
+use crate::error::PlanError;
+use crate::robot::RobotModel;
+
+/// Yaws tried for a station's footprint, radians (the box is symmetric under 180°).
+pub const STATION_YAWS: [f64; 4] = [
+    0.0,
+    std::f64::consts::FRAC_PI_2,
+    std::f64::consts::FRAC_PI_4,
+    3.0 * std::f64::consts::FRAC_PI_4,
+];
+
+/// Where the robot's centre may be.
+#[derive(Debug, Clone)]
+pub struct Reach {
+    /// Distance in cells from each cell to the nearest blocked (non-free) cell.
+    pub clearance: Vec<f32>,
+    /// Cells the robot centre can reach from the start, driving with its inscribed circle.
+    pub reachable: Mask,
+    /// The start cell (col, row).
+    pub start_cell: (usize, usize),
+}
+
+/// Computes clearance and the reachable region. `blocked` = cells the robot may not touch
+/// (occupied, unknown, obstacles). Without a `start`, the largest drivable region is used
+/// and the start is its cell of largest clearance.
+pub fn reachability(
+    blocked: &Mask,
+    geometry: &GridGeometry,
+    robot: &RobotModel,
+    start: Option<[f64; 2]>,
+) -> Result<Reach, PlanError> {
+    let (w, h) = (blocked.width, blocked.height);
+    let clearance = distance_transform(blocked);
+    let need = (robot.inscribed_radius_m() / geometry.resolution) as f32;
+    let drivable = |i: usize| clearance[i] >= need;
+    let start_cell = match start {
+        Some([x, y]) => {
+            let (c, r) = geometry.cell_of(x, y).ok_or_else(|| PlanError::Start {
+                x,
+                y,
+                reason: "outside the map".into(),
+            })?;
+            if drivable(r * w + c) {
+                (c, r)
+            } else {
+                // Snap to the nearest drivable cell within 1 m (a start given by hand is
+                // rarely exactly clear of the walls).
+                let reach = (1.0 / geometry.resolution).ceil() as isize;
+                let mut best: Option<(isize, usize, usize)> = None;
+                for dr in -reach..=reach {
+                    for dc in -reach..=reach {
+                        let (nc, nr) = (c as isize + dc, r as isize + dr);
+                        if nc < 0 || nr < 0 || nc >= w as isize || nr >= h as isize {
+                            continue;
+                        }
+                        let d2 = dc * dc + dr * dr;
+                        if d2 <= reach * reach
+                            && drivable(nr as usize * w + nc as usize)
+                            && best.is_none_or(|b| d2 < b.0)
+                        {
+                            best = Some((d2, nc as usize, nr as usize));
+                        }
+                    }
+                }
+                let b = best.ok_or_else(|| PlanError::Start {
+                    x,
+                    y,
+                    reason: format!(
+                        "the robot (inscribed radius {:.2} m) does not fit within 1 m of it",
+                        robot.inscribed_radius_m()
+                    ),
+                })?;
+                (b.1, b.2)
+            }
+        }
+        None => largest_region_start(&clearance, need, w, h).ok_or_else(|| {
+            PlanError::Map(format!(
+                "no free area where the robot (inscribed radius {:.2} m) fits",
+                robot.inscribed_radius_m()
+            ))
+        })?,
+    };
+    // Flood the drivable cells from the start, 8-connected.
+    let mut reachable = Mask::new(w, h);
+    let mut queue = VecDeque::new();
+    let s = start_cell.1 * w + start_cell.0;
+    reachable.data[s] = true;
+    queue.push_back(s);
+    while let Some(i) = queue.pop_front() {
+        let (c, r) = ((i % w) as isize, (i / w) as isize);
+        for (dc, dr) in [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ] {
+            let (nc, nr) = (c + dc, r + dr);
+            if nc < 0 || nr < 0 || nc >= w as isize || nr >= h as isize {
+                continue;
+            }
+            let j = nr as usize * w + nc as usize;
+            if !reachable.data[j] && drivable(j) {
+                reachable.data[j] = true;
+                queue.push_back(j);
+            }
+        }
+    }
+    Ok(Reach {
+        clearance,
+        reachable,
+        start_cell,
+    })
+}
+
+/// The cell of largest clearance in the largest drivable 8-connected region.
+fn largest_region_start(
+    clearance: &[f32],
+    need: f32,
+    w: usize,
+    h: usize,
+) -> Option<(usize, usize)> {
+    let mut seen = vec![false; w * h];
+    let mut best: Option<(usize, usize, f32)> = None; // (size, cell, clearance at cell)
+    let mut stack = Vec::new();
+    for s in 0..w * h {
+        if seen[s] || clearance[s] < need {
+            continue;
+        }
+        seen[s] = true;
+        stack.push(s);
+        let (mut size, mut top, mut top_c) = (0usize, s, clearance[s]);
+        while let Some(i) = stack.pop() {
+            size += 1;
+            if clearance[i] > top_c {
+                top = i;
+                top_c = clearance[i];
+            }
+            let (c, r) = ((i % w) as isize, (i / w) as isize);
+            for (dc, dr) in [
+                (1, 0),
+                (-1, 0),
+                (0, 1),
+                (0, -1),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ] {
+                let (nc, nr) = (c + dc, r + dr);
+                if nc < 0 || nr < 0 || nc >= w as isize || nr >= h as isize {
+                    continue;
+                }
+                let j = nr as usize * w + nc as usize;
+                if !seen[j] && clearance[j] >= need {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+        if best.is_none_or(|b| size > b.0) {
+            best = Some((size, top, top_c));
+        }
+    }
+    best.map(|b| (b.1 % w, b.1 / w))
+}
+
+/// Cell offsets covered by the footprint rectangle at each of [`STATION_YAWS`].
+#[derive(Debug, Clone)]
+pub struct FootprintStencils {
+    stencils: Vec<Vec<(i32, i32)>>,
+    /// Clearance (cells) beyond which every yaw is clear: the circumscribed radius.
+    circumradius_cells: f32,
+}
+
+impl FootprintStencils {
+    /// Stencils for `robot` on a grid of `resolution`.
+    pub fn new(robot: &RobotModel, resolution: f64) -> Self {
+        let (hl, hw) = (0.5 * robot.length_m, 0.5 * robot.width_m);
+        let reach = ((hl * hl + hw * hw).sqrt()
+            + robot.center_offset[0].hypot(robot.center_offset[1]))
+            / resolution;
+        let n = reach.ceil() as i32 + 1;
+        let stencils = STATION_YAWS
+            .iter()
+            .map(|&yaw| {
+                let (s, c) = yaw.sin_cos();
+                let mut v = Vec::new();
+                for dr in -n..=n {
+                    for dc in -n..=n {
+                        // Cell touches the rectangle when its centre is within half a cell of it.
+                        let (x, y) = (dc as f64 * resolution, dr as f64 * resolution);
+                        let lx = c * x + s * y - robot.center_offset[0];
+                        let ly = -s * x + c * y - robot.center_offset[1];
+                        let m = 0.5 * resolution;
+                        if lx.abs() <= hl + m && ly.abs() <= hw + m {
+                            v.push((dc, dr));
+                        }
+                    }
+                }
+                v
+            })
+            .collect();
+        Self {
+            stencils,
+            circumradius_cells: (reach + 1.0) as f32,
+        }
+    }
+
+    /// The first yaw of [`STATION_YAWS`] at which the footprint centred on cell (`c`, `r`)
+    /// touches no blocked cell.
+    pub fn clear_yaw(&self, blocked: &Mask, clearance: &[f32], c: usize, r: usize) -> Option<f64> {
+        let i = r * blocked.width + c;
+        if clearance[i] >= self.circumradius_cells {
+            return Some(STATION_YAWS[0]);
+        }
+        'yaw: for (k, st) in self.stencils.iter().enumerate() {
+            for &(dc, dr) in st {
+                if blocked.get_or_unset(c as isize + dc as isize, r as isize + dr as isize)
+                    || !in_grid(blocked, c as isize + dc as isize, r as isize + dr as isize)
+                {
+                    continue 'yaw;
+                }
+            }
+            return Some(STATION_YAWS[k]);
+        }
+        None
+    }
+}
+
+fn in_grid(m: &Mask, c: isize, r: isize) -> bool {
+    c >= 0 && r >= 0 && (c as usize) < m.width && (r as usize) < m.height
+}
+
+/// A candidate station.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// Cell (col, row).
+    pub cell: (usize, usize),
+    /// A yaw at which the footprint is clear, radians.
+    pub yaw: f64,
+    /// Room label (0 when the cell is in no room).
+    pub room: u32,
+}
+
+/// Candidates: per room a lattice of spacing `max(min_spacing, sqrt(area / per_room))`,
+/// plus the room's cell of largest clearance, keeping only reachable cells where the
+/// footprint is clear at some yaw.
+pub fn candidates(
+    reach: &Reach,
+    blocked: &Mask,
+    rooms: &RoomMap,
+    geometry: &GridGeometry,
+    stencils: &FootprintStencils,
+    min_spacing_m: f64,
+    per_room: usize,
+) -> Vec<Candidate> {
+    let w = blocked.width;
+    let res = geometry.resolution;
+    let step: Vec<usize> = std::iter::once(1)
+        .chain(rooms.rooms.iter().map(|room| {
+            let s = (room.area_m2 / per_room as f64).sqrt().max(min_spacing_m);
+            ((s / res).round() as usize).max(1)
+        }))
+        .collect();
+    let mut best_in_room: Vec<Option<(f32, usize)>> = vec![None; rooms.rooms.len() + 1];
+    let mut out = Vec::new();
+    for (i, &ok) in reach.reachable.data.iter().enumerate() {
+        if !ok {
+            continue;
+        }
+        let room = rooms.labels[i];
+        let (c, r) = (i % w, i / w);
+        let k = step[room as usize];
+        let on_lattice = c % k == k / 2 && r % k == k / 2;
+        let slot = &mut best_in_room[room as usize];
+        let better = slot.is_none_or(|b| reach.clearance[i] > b.0);
+        if !on_lattice && !better {
+            continue;
+        }
+        let Some(yaw) = stencils.clear_yaw(blocked, &reach.clearance, c, r) else {
+            continue;
+        };
+        if on_lattice {
+            out.push(Candidate {
+                cell: (c, r),
+                yaw,
+                room,
+            });
+        } else if better {
+            *slot = Some((reach.clearance[i], i));
+        }
+    }
+    for (room, slot) in best_in_room.iter().enumerate() {
+        if let Some((_, i)) = slot {
+            let (c, r) = (i % w, i / w);
+            if let Some(yaw) = stencils.clear_yaw(blocked, &reach.clearance, c, r) {
+                out.push(Candidate {
+                    cell: (c, r),
+                    yaw,
+                    room: room as u32,
+                });
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,266 @@
+//! The driving order: shortest paths on the reachable (inflated) grid, nearest neighbour
+//! from the start, then 2-opt; and the path through the stations.
+//!
+//! Paths run on a coarser copy of the reachable mask (`tour_cell_m`, a block is passable when
+//! any of its cells is reachable: reachable cells keep the robot's inscribed radius from
+//! every wall, so a block never joins both sides of a wall). Distances are exact shortest
+//! 8-connected paths there (Dial's bucket queue with integer edge costs 10 and 14).
+
+use rayon::prelude::*;
+
+use bimscan_maps::grid::morphology::Mask;
+
+/// The coarse grid the tour runs on.
+#[derive(Debug, Clone)]
+pub struct TourGrid {
+    factor: usize,
+    width: usize,
+    height: usize,
+    passable: Vec<bool>,
+    /// Per block, the reachable fine cell nearest its centre (for path output).
+    rep: Vec<u32>,
+    fine_width: usize,
+}
+
+const UNREACHED: u32 = u32::MAX;
+
+impl TourGrid {
+    /// Coarsens `reachable` by `factor` cells per block edge.
+    pub fn new(reachable: &Mask, factor: usize) -> Self {
+        let f = factor.max(1);
+        let (w, h) = (reachable.width.div_ceil(f), reachable.height.div_ceil(f));
+        let mut passable = vec![false; w * h];
+        let mut rep = vec![u32::MAX; w * h];
+        let mut best = vec![usize::MAX; w * h];
+        let centre = (f as isize - 1) / 2;
+        for (i, &ok) in reachable.data.iter().enumerate() {
+            if !ok {
+                continue;
+            }
+            let (c, r) = (i % reachable.width, i / reachable.width);
+            let b = (r / f) * w + c / f;
+            passable[b] = true;
+            let d = ((c % f) as isize - centre).unsigned_abs()
+                + ((r % f) as isize - centre).unsigned_abs();
+            if d < best[b] {
+                best[b] = d;
+                rep[b] = i as u32;
+            }
+        }
+        Self {
+            factor: f,
+            width: w,
+            height: h,
+            passable,
+            rep,
+            fine_width: reachable.width,
+        }
+    }
+
+    fn block_of(&self, cell: (usize, usize)) -> usize {
+        (cell.1 / self.factor) * self.width + cell.0 / self.factor
+    }
+
+    /// Shortest-path costs (10 per straight block step, 14 per diagonal) from `src`, and
+    /// optionally the predecessor of each block.
+    fn dijkstra(
+        &self,
+        src: usize,
+        want_parent: bool,
+        stop_at: Option<usize>,
+    ) -> (Vec<u32>, Vec<u32>) {
+        let n = self.width * self.height;
+        let mut dist = vec![UNREACHED; n];
+        let mut parent = if want_parent {
+            vec![UNREACHED; n]
+        } else {
+            Vec::new()
+        };
+        // Dial: buckets indexed by cost modulo 15 (largest edge 14).
+        let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); 15];
+        dist[src] = 0;
+        buckets[0].push(src as u32);
+        let mut cur = 0u32;
+        let mut pending = 1usize;
+        let (w, h) = (self.width as isize, self.height as isize);
+        while pending > 0 {
+            let slot = (cur % 15) as usize;
+            while let Some(b) = buckets[slot].pop() {
+                pending -= 1;
+                let b = b as usize;
+                if dist[b] != cur {
+                    continue;
+                }
+                if Some(b) == stop_at {
+                    return (dist, parent);
+                }
+                let (c, r) = ((b % self.width) as isize, (b / self.width) as isize);
+                for (dc, dr, cost) in NEIGHBOURS {
+                    let (nc, nr) = (c + dc, r + dr);
+                    if nc < 0 || nr < 0 || nc >= w || nr >= h {
+                        continue;
+                    }
+                    let j = nr as usize * self.width + nc as usize;
+                    if !self.passable[j] {
+                        continue;
+                    }
+                    let nd = cur + cost;
+                    if nd < dist[j] {
+                        dist[j] = nd;
+                        if want_parent {
+                            parent[j] = b as u32;
+                        }
+                        buckets[(nd % 15) as usize].push(j as u32);
+                        pending += 1;
+                    }
+                }
+            }
+            cur += 1;
+        }
+        (dist, parent)
+    }
+
+    /// Driving distance matrix between `cells` in metres (`f64::INFINITY` when unreachable).
+    pub fn distances(&self, cells: &[(usize, usize)], resolution: f64) -> Vec<Vec<f64>> {
+        let blocks: Vec<usize> = cells.iter().map(|&c| self.block_of(c)).collect();
+        let scale = self.factor as f64 * resolution / 10.0;
+        blocks
+            .par_iter()
+            .map(|&src| {
+                let (dist, _) = self.dijkstra(src, false, None);
+                blocks
+                    .iter()
+                    .map(|&b| {
+                        if dist[b] == UNREACHED {
+                            f64::INFINITY
+                        } else {
+                            dist[b] as f64 * scale
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Fine cells along a shortest path from `a` to `b` (both included).
+    pub fn path(&self, a: (usize, usize), b: (usize, usize)) -> Vec<(usize, usize)> {
+        let (sa, sb) = (self.block_of(a), self.block_of(b));
+        let (dist, parent) = self.dijkstra(sa, true, Some(sb));
+        let mut blocks = Vec::new();
+        if dist[sb] != UNREACHED {
+            let mut cur = sb;
+            while cur != sa {
+                blocks.push(cur);
+                cur = parent[cur] as usize;
+            }
+        }
+        blocks.reverse();
+        let mut out = vec![a];
+        // The end block is represented by b itself.
+        if let Some((_, middle)) = blocks.split_last() {
+            for &blk in middle {
+                let i = self.rep[blk] as usize;
+                out.push((i % self.fine_width, i / self.fine_width));
+            }
+        }
+        if b != a {
+            out.push(b);
+        }
+        out
+    }
+}
+
+const NEIGHBOURS: [(isize, isize, u32); 8] = [
+    (1, 0, 10),
+    (-1, 0, 10),
+    (0, 1, 10),
+    (0, -1, 10),
+    (1, 1, 14),
+    (1, -1, 14),
+    (-1, 1, 14),
+    (-1, -1, 14),
+];
+
+/// An open tour from point 0 through all points: nearest neighbour, then 2-opt (segment
+/// reversals; the start stays first, the end is free). Returns the visiting order
+/// (starting with 0) and its length.
+pub fn order(d: &[Vec<f64>]) -> (Vec<usize>, f64) {
+    let n = d.len();
+    if n == 0 {
+        return (Vec::new(), 0.0);
+    }
+    let mut tour = vec![0usize];
+    let mut used = vec![false; n];
+    used[0] = true;
+    for _ in 1..n {
+        let last = *tour.last().unwrap_or(&0);
+        let next = (0..n)
+            .filter(|&j| !used[j])
+            .min_by(|&a, &b| d[last][a].total_cmp(&d[last][b]));
+        let Some(next) = next else { break };
+        used[next] = true;
+        tour.push(next);
+    }
+    let cost = |a: usize, b: usize| d[a][b];
+    let mut improved = true;
+    while improved {
+        improved = false;
+        for i in 1..n.saturating_sub(1) {
+            for j in i + 1..n {
+                let before = cost(tour[i - 1], tour[i])
+                    + if j + 1 < n {
+                        cost(tour[j], tour[j + 1])
+                    } else {
+                        0.0
+                    };
+                let after = cost(tour[i - 1], tour[j])
+                    + if j + 1 < n {
+                        cost(tour[i], tour[j + 1])
+                    } else {
+                        0.0
+                    };
+                if after + 1e-9 < before {
+                    tour[i..=j].reverse();
+                    improved = true;
+                }
+            }
+        }
+    }
+    let len = tour.windows(2).map(|w| d[w[0]][w[1]]).sum();
+    (tour, len)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_opt_untangles_a_crossing() {
+        // Points on a line at 0, 3, 1, 2: the best open tour from 0 is 0 1 2 3 by position.
+        let x = [0.0f64, 3.0, 1.0, 2.0];
+        let d: Vec<Vec<f64>> = x
+            .iter()
+            .map(|a| x.iter().map(|b| (a - b).abs()).collect())
+            .collect();
+        let (t, len) = order(&d);
+        assert_eq!(t, vec![0, 2, 3, 1]);
+        assert!((len - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn paths_go_around_a_wall() {
+        // 40 x 20 free with a wall at column 20 from row 0 to 15: the path must go over it.
+        let mut m = Mask::new(40, 20);
+        m.data.iter_mut().for_each(|b| *b = true);
+        for r in 0..16 {
+            m.set(20, r, false);
+        }
+        let g = TourGrid::new(&m, 1);
+        let d = g.distances(&[(10, 2), (30, 2)], 1.0);
+        // Straight line is 20; around the wall end (row 16) it is about 2 * hypot(10, 14).
+        assert!(d[0][1] > 30.0 && d[0][1] < 36.0, "{}", d[0][1]);
+        let p = g.path((10, 2), (30, 2));
+        assert!(p.iter().all(|&(c, r)| m.get(c, r)));
+        assert!(p.iter().any(|&(_, r)| r >= 16));
+    }
+}
