@@ -52,12 +52,14 @@
 pub mod action;
 pub mod args;
 pub mod error;
+pub mod launch;
 pub mod logging;
 pub mod names;
 pub mod netns;
 pub mod node;
 pub mod params;
 pub mod qos;
+pub mod rawtopic;
 pub mod reference;
 pub mod service;
 pub mod settings;
@@ -76,3 +78,9 @@ pub use ros2_client::ServiceMapping;
 pub use service::ServiceClient;
 pub use settings::{DdsSettings, DiscoveryRange};
 pub use shutdown::{request_shutdown, shutdown_requested};
+
+/// ros2-client's QoS types, for code that builds profiles from recorded settings.
+pub mod qos_types {
+    pub use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+    pub use ros2_client::QosProfile;
+}
