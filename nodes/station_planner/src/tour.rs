@@ -257,8 +257,9 @@ mod tests {
         }
         let g = TourGrid::new(&m, 1);
         let d = g.distances(&[(10, 2), (30, 2)], 1.0);
-        // Straight line is 20; around the wall end (row 16) it is about 2 * hypot(10, 14).
-        assert!(d[0][1] > 30.0 && d[0][1] < 36.0, "{}", d[0][1]);
+        // Straight line is 20; the 8-connected way around the wall end (row 16) is twice
+        // (10 diagonal + 4 straight steps) = 2 * (10 * 1.4 + 4) = 36.
+        assert!((d[0][1] - 36.0).abs() < 1e-9, "{}", d[0][1]);
         let p = g.path((10, 2), (30, 2));
         assert!(p.iter().all(|&(c, r)| m.get(c, r)));
         assert!(p.iter().any(|&(_, r)| r >= 16));
