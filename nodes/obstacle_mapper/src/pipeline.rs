@@ -138,7 +138,7 @@ impl ScanPipeline {
     fn laser_frame<'a>(&'a self, scan: &'a OwnedScan) -> &'a str {
         let p = &self.mapper.params().laser_frame;
         if p.is_empty() {
-            &scan.frame_id
+            scan.frame_id.trim_start_matches('/')
         } else {
             p
         }
