@@ -379,7 +379,7 @@ pub struct BandRaster {
     pub occupied_touched: Vec<bool>,
     /// Touched door and window footprints (closures of the envelope).
     pub closures: Vec<bool>,
-    /// Centre-rule door footprints.
+    /// Touched-rule door footprints (occupied when doors are closed, so thin leaves seal the gap).
     pub door_cells: Vec<bool>,
     /// Exterior cells (connected to the border).
     pub exterior: Vec<bool>,
@@ -426,7 +426,7 @@ pub fn rasterize_band(input: &BandInput<'_>) -> Result<BandRaster, RasterError> 
         }
         burn_touched(&mut closures, &g, &fp);
         if is_door {
-            burn_center(&mut door_cells, &g, &fp);
+            burn_touched(&mut door_cells, &g, &fp);
         }
     }
     let blocked: Vec<bool> = occupied_touched
