@@ -9,6 +9,7 @@ pub mod asbuilt;
 pub mod doors;
 pub mod error;
 pub mod export;
+pub mod floorplan;
 mod ifc;
 pub mod mesh;
 pub mod model;

@@ -25,6 +25,10 @@ enum Command {
     Pipes(cmd::pipes::Args),
     /// Wall inspection: planes, BIM matching, flatness, as-built dimensions.
     Walls(cmd::walls::Args),
+    /// FARO station scans of a plan on the simulated S70, persisted in a scan store.
+    Scan(cmd::scan::Args),
+    /// Merge the station clouds of a scan store into one site cloud.
+    Merge(cmd::merge::Args),
     /// Obstacle map update from a recorded 2D lidar drive.
     Obstacles(cmd::obstacles::Args),
     /// rosbag2-compatible MCAP tools: info, convert, record, play.
@@ -42,6 +46,8 @@ fn main() -> std::process::ExitCode {
         Command::Plan(a) => cmd::plan::run(a),
         Command::Pipes(a) => cmd::pipes::run(a),
         Command::Walls(a) => cmd::walls::run(a),
+        Command::Scan(a) => cmd::scan::run(a),
+        Command::Merge(a) => cmd::merge::run(a),
         Command::Obstacles(a) => cmd::obstacles::run(a),
         Command::Bag(a) => cmd::bag::run(a),
         Command::Launch(a) => cmd::launch::run(a),

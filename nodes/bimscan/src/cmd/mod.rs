@@ -3,9 +3,12 @@
 pub mod bag;
 pub mod bag_dds;
 pub mod demo;
+pub mod drive;
 pub mod launch;
 pub mod map;
+pub mod merge;
 pub mod obstacles;
 pub mod pipes;
 pub mod plan;
+pub mod scan;
 pub mod walls;

@@ -1,0 +1,229 @@
+//! `bimscan scan`: run the FARO station workflow for every station of a plan, on the
+//! simulated S70 over a building model (plus obstacles the BIM does not know), persisting
+//! each station in a scan store.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use anyhow::Context;
+use bimscan_bim::{ElementKind, Model};
+use bimscan_scan_station::{
+    run_station, scanner_pose, NoiseModel, ScanSettings, ScanStore, Scene, SimulatedFaro, StationRecord,
+    StationRequest, WorkflowOptions,
+};
+use nalgebra::{Isometry3, Point3, Vector3};
+
+/// Arguments of `bimscan scan`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// `stations.json` written by `bimscan plan`.
+    #[arg(long)]
+    pub stations: PathBuf,
+    /// The building the simulated scanner sees (IFC; an as-built truth model for tests).
+    #[arg(long)]
+    pub ifc: PathBuf,
+    /// Obstacles the BIM does not know (a sim_base world YAML with `obstacles:`).
+    #[arg(long)]
+    pub world: Option<PathBuf>,
+    /// Height of the obstacles in the world file (metres).
+    #[arg(long, default_value_t = 1.5)]
+    pub obstacle_height: f64,
+    /// Resolution divisor 1/n (1, 2, 4, 5, 8, 10, 16, 20, 32).
+    #[arg(long, default_value_t = 16)]
+    pub resolution: u32,
+    /// Quality 1..=4.
+    #[arg(long, default_value_t = 3)]
+    pub quality: u32,
+    /// Scanner optical centre above the floor (metres).
+    #[arg(long, default_value_t = 1.3)]
+    pub mount_height: f64,
+    /// Localization error of the robot at each station, one sigma, cm (the merger corrects it).
+    #[arg(long, default_value_t = 2.0)]
+    pub pose_error_cm: f64,
+    /// Pace the simulated scanner: 1 = real S70 timing (minutes per station), 0 = as fast as possible.
+    #[arg(long, default_value_t = 0.0)]
+    pub time_scale: f64,
+    /// Random seed (noise and pose errors).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Scan store folder.
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+}
+
+/// One station of a `stations.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedStation {
+    /// Station id as text.
+    pub id: String,
+    /// Position and heading in `map`.
+    pub x: f64,
+    /// Position in `map`.
+    pub y: f64,
+    /// Heading in `map`.
+    pub yaw: f64,
+    /// Tour order.
+    pub order: i64,
+}
+
+/// Reads the stations of a `stations.json`, in tour order.
+pub fn read_stations(path: &std::path::Path) -> anyhow::Result<Vec<PlannedStation>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let json: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
+    let list = json["stations"].as_array().with_context(|| format!("{}: no \"stations\" array", path.display()))?;
+    let mut out = Vec::with_capacity(list.len());
+    for (k, s) in list.iter().enumerate() {
+        let num = |key: &str| {
+            s[key].as_f64().filter(|v| v.is_finite()).with_context(|| format!("station {k}: \"{key}\" is not a number"))
+        };
+        let id = match &s["id"] {
+            serde_json::Value::String(v) => v.clone(),
+            serde_json::Value::Number(v) => v.to_string(),
+            other => anyhow::bail!("station {k}: id {other} is neither text nor a number"),
+        };
+        out.push(PlannedStation {
+            id,
+            x: num("x")?,
+            y: num("y")?,
+            yaw: num("yaw")?,
+            order: s["order"].as_i64().unwrap_or(k as i64),
+        });
+    }
+    out.sort_by_key(|s| s.order);
+    Ok(out)
+}
+
+/// Triangles of a vertical prism over a 2D outline, from z = 0 to `height`.
+fn prism(outline: &[[f64; 2]], height: f64) -> Vec<[Point3<f64>; 3]> {
+    let mut tris = Vec::new();
+    let n = outline.len();
+    let p = |v: [f64; 2], z: f64| Point3::new(v[0], v[1], z);
+    for k in 0..n {
+        let (a, b) = (outline[k], outline[(k + 1) % n]);
+        tris.push([p(a, 0.0), p(b, 0.0), p(b, height)]);
+        tris.push([p(a, 0.0), p(b, height), p(a, height)]);
+    }
+    for k in 1..n - 1 {
+        tris.push([p(outline[0], height), p(outline[k], height), p(outline[k + 1], height)]);
+    }
+    tris
+}
+
+/// Obstacle triangles from a sim_base world file (`obstacles:` boxes and cylinders).
+pub fn world_obstacles(path: &std::path::Path, height: f64) -> anyhow::Result<Vec<[Point3<f64>; 3]>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let spec: bimscan_sim_base::WorldSpec =
+        serde_yaml::from_str(&text).with_context(|| format!("{} is not a sim_base world", path.display()))?;
+    let mut tris = Vec::new();
+    for shape in &spec.obstacles {
+        let outline: Vec<[f64; 2]> = match *shape {
+            bimscan_sim_base::Shape::Box { center, size, yaw } => {
+                let (s, c) = yaw.sin_cos();
+                [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]
+                    .iter()
+                    .map(|[u, v]| {
+                        let (dx, dy) = (u * size[0], v * size[1]);
+                        [center[0] + c * dx - s * dy, center[1] + s * dx + c * dy]
+                    })
+                    .collect()
+            }
+            bimscan_sim_base::Shape::Cylinder { center, radius } => (0..24)
+                .map(|k| {
+                    let a = k as f64 / 24.0 * std::f64::consts::TAU;
+                    [center[0] + radius * a.cos(), center[1] + radius * a.sin()]
+                })
+                .collect(),
+        };
+        tris.extend(prism(&outline, height));
+    }
+    Ok(tris)
+}
+
+/// The scene the simulated scanner sees: every solid element of the model (door leaves
+/// left out: doors stand open during a scan) plus the obstacles.
+pub fn building_scene(model: &Model, extra: Vec<[Point3<f64>; 3]>) -> anyhow::Result<Scene> {
+    use ElementKind::*;
+    let kinds = [Wall, CurtainWall, Column, Slab, Window, Stair, Railing, Pipe, PipeFitting, Part, Other];
+    let mut tris = extra;
+    for e in model.meshes(&kinds) {
+        tris.extend(e.mesh.triangle_soup().map(|t| t.map(|v| Point3::new(v[0], v[1], v[2]))));
+    }
+    Scene::from_triangles(&tris).context("building the scan scene")
+}
+
+/// Gaussian-ish deterministic perturbation of a pose: the robot's localization error.
+fn perturb(pose: Isometry3<f64>, sigma_m: f64, seed: u64, k: usize) -> Isometry3<f64> {
+    // A small LCG keeps this free of extra dependencies; three uniforms summed approximate a normal.
+    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407 ^ k as u64);
+    let mut unit = || {
+        let mut acc = 0.0;
+        for _ in 0..3 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            acc += (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        }
+        acc * 2.0
+    };
+    let (dx, dy, dyaw) = (unit() * sigma_m, unit() * sigma_m, unit() * sigma_m * 0.3);
+    Isometry3::new(Vector3::new(dx, dy, 0.0), Vector3::z() * dyaw) * pose
+}
+
+/// Scans every planned station; returns the records with the poses the robot believed.
+pub fn scan_all(args: &Args) -> anyhow::Result<Vec<StationRecord>> {
+    let stations = read_stations(&args.stations)?;
+    anyhow::ensure!(!stations.is_empty(), "{}: the plan has no stations", args.stations.display());
+    let (model, warnings) = Model::open(&args.ifc).with_context(|| format!("reading {}", args.ifc.display()))?;
+    if !warnings.is_empty() {
+        eprintln!("scan: {} warnings while reading {}", warnings.len(), args.ifc.display());
+    }
+    let obstacles = match &args.world {
+        Some(w) => world_obstacles(w, args.obstacle_height)?,
+        None => Vec::new(),
+    };
+    let scene = Arc::new(building_scene(&model, obstacles)?);
+    let settings = ScanSettings { resolution: args.resolution, quality: args.quality, ..Default::default() };
+    settings.validate()?;
+    anyhow::ensure!(
+        args.pose_error_cm.is_finite() && (0.0..=50.0).contains(&args.pose_error_cm),
+        "--pose-error-cm {} must be 0..=50",
+        args.pose_error_cm
+    );
+    let store = ScanStore::open(&args.output)?;
+    let mut faro = SimulatedFaro::new(Arc::clone(&scene), NoiseModel::default(), args.seed, args.time_scale);
+    let cancel = AtomicBool::new(false);
+    let mut records = Vec::with_capacity(stations.len());
+    for (k, s) in stations.iter().enumerate() {
+        let truth = scanner_pose(s.x, s.y, s.yaw, args.mount_height);
+        // The scanner stands at the true pose; the robot reports where it believes it is.
+        let believed = perturb(truth, args.pose_error_cm / 100.0, args.seed, k);
+        let request = StationRequest {
+            station_id: format!("s{}", s.id),
+            scanner_pose: truth,
+            settings: settings.clone(),
+        };
+        let started = std::time::Instant::now();
+        let mut record = run_station(&mut faro, &request, &store, WorkflowOptions::default(), &cancel, |_| {})?;
+        let q = believed.rotation.quaternion();
+        record.pose = [believed.translation.x, believed.translation.y, believed.translation.z, q.i, q.j, q.k, q.w];
+        store.replace_record(&record)?;
+        println!(
+            "scan: station {} ({}/{}) {} points in {:.1} s (S70 estimate {:.0} s)",
+            record.station_id,
+            k + 1,
+            stations.len(),
+            record.point_count,
+            started.elapsed().as_secs_f64(),
+            settings.estimated_seconds()
+        );
+        records.push(record);
+    }
+    Ok(records)
+}
+
+/// Runs `bimscan scan`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let records = scan_all(&args)?;
+    println!("scan: {} stations persisted in {}", records.len(), args.output.display());
+    Ok(())
+}

@@ -1,0 +1,108 @@
+//! The station workflow end to end on a simulated scanner: progress, persistence, cancel.
+
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Duration;
+
+use bimscan_maps::cloud::io::read_cloud;
+use bimscan_scan_station::*;
+use nalgebra::Point3;
+
+fn room() -> Vec<[Point3<f64>; 3]> {
+    let (min, max) = ([0.0, 0.0, 0.0], [8.0, 5.0, 2.8]);
+    let c = |x: usize, y: usize, z: usize| Point3::new([min[0], max[0]][x], [min[1], max[1]][y], [min[2], max[2]][z]);
+    let quads = [
+        [c(0, 0, 0), c(1, 0, 0), c(1, 1, 0), c(0, 1, 0)],
+        [c(0, 0, 1), c(1, 0, 1), c(1, 1, 1), c(0, 1, 1)],
+        [c(0, 0, 0), c(1, 0, 0), c(1, 0, 1), c(0, 0, 1)],
+        [c(0, 1, 0), c(1, 1, 0), c(1, 1, 1), c(0, 1, 1)],
+        [c(0, 0, 0), c(0, 1, 0), c(0, 1, 1), c(0, 0, 1)],
+        [c(1, 0, 0), c(1, 1, 0), c(1, 1, 1), c(1, 0, 1)],
+    ];
+    quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect()
+}
+
+fn request(id: &str) -> StationRequest {
+    StationRequest {
+        station_id: id.into(),
+        scanner_pose: scanner_pose(3.0, 2.0, 0.4, 1.3),
+        settings: ScanSettings { resolution: 32, ..Default::default() },
+    }
+}
+
+#[test]
+fn a_station_is_scanned_reported_and_persisted() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = ScanStore::open(dir.path()).unwrap();
+    let scene = Arc::new(Scene::from_triangles(&room()).unwrap());
+    // A small time scale keeps the scanner's clock in play without taking minutes.
+    let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), 1, 0.02);
+    let options = WorkflowOptions { poll_period: Duration::from_millis(20), ..Default::default() };
+    let mut phases = Vec::new();
+    let mut percents = Vec::new();
+    let record = run_station(&mut faro, &request("s1"), &store, options, &AtomicBool::new(false), |p| {
+        phases.push(p.phase);
+        percents.push(p.percent);
+    })
+    .unwrap();
+    assert_eq!(phases.first(), Some(&ScanPhase::Configuring));
+    assert_eq!(phases.last(), Some(&ScanPhase::Done));
+    assert!(phases.contains(&ScanPhase::Scanning), "{phases:?}");
+    assert!(percents.windows(2).all(|w| w[0] <= w[1]), "progress goes backwards: {percents:?}");
+    let (cloud, _) = read_cloud(&record.uri).unwrap();
+    assert_eq!(cloud.len() as u64, record.point_count);
+    assert_eq!(record.point_count as usize, request("s1").settings.measurements());
+    // Points land on the room's surfaces once mapped through the recorded pose.
+    let pose = record.isometry();
+    for p in cloud.points.iter().step_by(97) {
+        let w = pose * p.cast::<f64>();
+        let d = [w.x, 8.0 - w.x, w.y, 5.0 - w.y, w.z, 2.8 - w.z].into_iter().fold(f64::INFINITY, f64::min);
+        assert!(d.abs() < 0.01, "point {w} is {d} m from every surface");
+    }
+    assert_eq!(store.records().unwrap(), vec![record]);
+}
+
+#[test]
+fn cancel_stops_the_scan_and_persists_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = ScanStore::open(dir.path()).unwrap();
+    let scene = Arc::new(Scene::from_triangles(&room()).unwrap());
+    // Paced at real speed: this would take minutes without the cancel.
+    let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), 1, 1.0);
+    let cancel = AtomicBool::new(false);
+    let options = WorkflowOptions { poll_period: Duration::from_millis(10), ..Default::default() };
+    let mut polls = 0;
+    let err = run_station(&mut faro, &request("s2"), &store, options, &cancel, |_| {
+        polls += 1;
+        if polls >= 3 {
+            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    })
+    .unwrap_err();
+    assert!(matches!(err, ScanError::Cancelled(_)), "{err}");
+    assert!(store.records().unwrap().is_empty());
+    assert!(!dir.path().join("station_s2.ply").exists());
+}
+
+#[test]
+fn bad_requests_are_refused_with_reasons() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = ScanStore::open(dir.path()).unwrap();
+    let scene = Arc::new(Scene::from_triangles(&room()).unwrap());
+    let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), 1, 0.0);
+    let mut bad = request("s3");
+    bad.settings.quality = 9;
+    let err = run_station(&mut faro, &bad, &store, WorkflowOptions::default(), &AtomicBool::new(false), |_| {})
+        .unwrap_err();
+    assert!(err.to_string().contains("quality"), "{err}");
+    let err = run_station(
+        &mut faro,
+        &request("../../etc"),
+        &store,
+        WorkflowOptions::default(),
+        &AtomicBool::new(false),
+        |_| {},
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("station id"), "{err}");
+}
