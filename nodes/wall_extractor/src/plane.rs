@@ -1,0 +1,229 @@
+//! Planes `n·x + d = 0` in f64 and their total-least-squares fits.
+
+use nalgebra::{Matrix3, Point3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// An oriented plane `normal·x + d = 0` with a unit normal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Plane {
+    /// Unit normal; for walls it points into the room.
+    pub normal: Vector3<f64>,
+    /// Offset: `normal·x + d` is the signed distance of `x` on the normal's side.
+    pub d: f64,
+}
+
+impl Plane {
+    /// The plane through `point` with `normal` (normalised here).
+    pub fn from_point_normal(point: &Point3<f64>, normal: &Vector3<f64>) -> Self {
+        let n = normal.normalize();
+        Self { normal: n, d: -n.dot(&point.coords) }
+    }
+
+    /// Signed distance of `p` (positive on the normal's side).
+    pub fn signed_distance(&self, p: &Point3<f64>) -> f64 {
+        self.normal.dot(&p.coords) + self.d
+    }
+
+    /// The same plane with the normal reversed.
+    pub fn flipped(&self) -> Self {
+        Self { normal: -self.normal, d: -self.d }
+    }
+
+    /// The orthogonal projection of `p` onto the plane.
+    pub fn project(&self, p: &Point3<f64>) -> Point3<f64> {
+        p - self.normal * self.signed_distance(p)
+    }
+
+    /// The plane moved by the rigid transform `t` (rotation + translation, 4x4 row-major
+    /// semantics of nalgebra).
+    pub fn transformed(&self, t: &nalgebra::Isometry3<f64>) -> Self {
+        let n = t.rotation * self.normal;
+        let p = t * Point3::from(-self.normal * self.d);
+        Self::from_point_normal(&p, &n)
+    }
+
+    /// Angle between the two normals in degrees (orientation matters).
+    pub fn angle_deg(&self, other: &Plane) -> f64 {
+        self.normal.dot(&other.normal).clamp(-1.0, 1.0).acos().to_degrees()
+    }
+}
+
+/// The point where three planes meet, or `None` when they are (nearly) dependent.
+pub fn intersect_three(a: &Plane, b: &Plane, c: &Plane) -> Option<Point3<f64>> {
+    let m = Matrix3::from_rows(&[a.normal.transpose(), b.normal.transpose(), c.normal.transpose()]);
+    if m.determinant().abs() < 1e-6 {
+        return None;
+    }
+    let rhs = Vector3::new(-a.d, -b.d, -c.d);
+    m.lu().solve(&rhs).map(Point3::from)
+}
+
+/// Running first and second moments of a point set, about a fixed reference point so that
+/// f64 sums of metre-scale coordinates keep sub-micrometre precision.
+#[derive(Debug, Clone, Copy)]
+pub struct Moments {
+    reference: Vector3<f64>,
+    count: f64,
+    sum: Vector3<f64>,
+    sum_sq: Matrix3<f64>,
+}
+
+impl Moments {
+    /// Empty moments about `reference` (choose a point near the data).
+    pub fn new(reference: Vector3<f64>) -> Self {
+        Self { reference, count: 0.0, sum: Vector3::zeros(), sum_sq: Matrix3::zeros() }
+    }
+
+    /// Adds one point with weight 1.
+    pub fn add(&mut self, p: &Vector3<f64>) {
+        let q = p - self.reference;
+        self.count += 1.0;
+        self.sum += q;
+        self.sum_sq += q * q.transpose();
+    }
+
+    /// Merges moments taken about the same reference.
+    pub fn merge(mut self, other: &Moments) -> Self {
+        self.count += other.count;
+        self.sum += other.sum;
+        self.sum_sq += other.sum_sq;
+        self
+    }
+
+    /// Number of points added.
+    pub fn count(&self) -> usize {
+        self.count as usize
+    }
+
+    /// The total-least-squares plane: normal = eigenvector of the smallest covariance
+    /// eigenvalue. `None` for fewer than 3 points or a degenerate (collinear) set.
+    pub fn fit(&self) -> Option<PlaneFit> {
+        if self.count < 3.0 {
+            return None;
+        }
+        let mean = self.sum / self.count;
+        let cov = self.sum_sq / self.count - mean * mean.transpose();
+        let eig = cov.symmetric_eigen();
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+        let (l0, l1) = (eig.eigenvalues[order[0]].max(0.0), eig.eigenvalues[order[1]].max(0.0));
+        if l1 <= 1e-18 {
+            return None;
+        }
+        let normal = eig.eigenvectors.column(order[0]).into_owned().normalize();
+        let centroid = Point3::from(mean + self.reference);
+        Some(PlaneFit {
+            plane: Plane::from_point_normal(&centroid, &normal),
+            centroid,
+            rms: l0.sqrt(),
+            count: self.count as usize,
+        })
+    }
+}
+
+/// A fitted plane with its support.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaneFit {
+    /// The plane (normal orientation arbitrary until oriented by the caller).
+    pub plane: Plane,
+    /// Centroid of the points.
+    pub centroid: Point3<f64>,
+    /// Root mean square distance of the points from the plane (metres).
+    pub rms: f64,
+    /// Number of points.
+    pub count: usize,
+}
+
+/// Total-least-squares plane through `points`.
+pub fn fit_plane<'a>(points: impl IntoIterator<Item = &'a Point3<f64>>) -> Option<PlaneFit> {
+    let mut iter = points.into_iter().peekable();
+    let reference = iter.peek().map(|p| p.coords).unwrap_or_else(Vector3::zeros);
+    let mut m = Moments::new(reference);
+    for p in iter {
+        m.add(&p.coords);
+    }
+    m.fit()
+}
+
+/// Robust total-least-squares fit: fits, drops points farther than `k_sigma` times the
+/// robust residual scale (at least `min_band`), refits; a few rounds. Returns the fit and the
+/// indices (into `points`) of the inliers kept.
+pub fn fit_plane_robust(
+    points: &[Point3<f64>],
+    k_sigma: f64,
+    min_band: f64,
+    rounds: usize,
+) -> Option<(PlaneFit, Vec<usize>)> {
+    let mut keep: Vec<usize> = (0..points.len()).collect();
+    let mut fit = fit_plane(points)?;
+    for _ in 0..rounds {
+        let mut abs: Vec<f64> =
+            keep.iter().map(|&i| fit.plane.signed_distance(&points[i]).abs()).collect();
+        if abs.is_empty() {
+            return None;
+        }
+        let mid = abs.len() / 2;
+        let (_, median, _) = abs.select_nth_unstable_by(mid, f64::total_cmp);
+        // 1.4826 * MAD of a zero-centred residual is the Gaussian sigma.
+        let band = (k_sigma * 1.4826 * *median).max(min_band);
+        let next: Vec<usize> = (0..points.len())
+            .filter(|&i| fit.plane.signed_distance(&points[i]).abs() <= band)
+            .collect();
+        let refit = fit_plane(next.iter().map(|&i| &points[i]))?;
+        let stable = next.len() == keep.len();
+        keep = next;
+        fit = refit;
+        if stable {
+            break;
+        }
+    }
+    Some((fit, keep))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tls_recovers_a_tilted_plane() {
+        let n = Vector3::new(0.3, -0.2, 0.93).normalize();
+        let plane = Plane { normal: n, d: -1.7 };
+        let u = n.cross(&Vector3::x()).normalize();
+        let v = n.cross(&u);
+        let origin = Point3::from(-n * plane.d);
+        let pts: Vec<Point3<f64>> = (0..400)
+            .map(|i| {
+                let a = (i % 20) as f64 * 0.1;
+                let b = (i / 20) as f64 * 0.1;
+                origin + u * a + v * b
+            })
+            .collect();
+        let fit = fit_plane(&pts).unwrap();
+        let sign = fit.plane.normal.dot(&n).signum();
+        assert!((fit.plane.normal * sign - n).norm() < 1e-9);
+        assert!((fit.plane.d * sign - plane.d).abs() < 1e-9);
+        assert!(fit.rms < 1e-9);
+    }
+
+    #[test]
+    fn robust_fit_ignores_outliers() {
+        let mut pts: Vec<Point3<f64>> = (0..900)
+            .map(|i| Point3::new((i % 30) as f64 * 0.05, (i / 30) as f64 * 0.05, 2.0))
+            .collect();
+        pts.extend((0..50).map(|i| Point3::new(i as f64 * 0.02, 0.5, 2.3)));
+        let (fit, keep) = fit_plane_robust(&pts, 3.0, 0.005, 5).unwrap();
+        assert_eq!(keep.len(), 900);
+        assert!((fit.plane.normal.z.abs() - 1.0).abs() < 1e-12);
+        assert!((fit.centroid.z - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn three_planes_meet_at_a_corner() {
+        let a = Plane { normal: Vector3::x(), d: -1.0 };
+        let b = Plane { normal: Vector3::y(), d: -2.0 };
+        let c = Plane { normal: Vector3::z(), d: -3.0 };
+        let p = intersect_three(&a, &b, &c).unwrap();
+        assert!((p - Point3::new(1.0, 2.0, 3.0)).norm() < 1e-12);
+        assert!(intersect_three(&a, &a, &c).is_none());
+    }
+}
