@@ -166,8 +166,8 @@ impl TargetSurface for PlacedTarget {
 
 fn registration_copy(station: &StationCloud, params: &MergeParams) -> Result<RegCloud, MergeError> {
     let err = |e: &dyn std::fmt::Display| MergeError::Cloud { station: station.id.clone(), message: e.to_string() };
-    let voxel = VoxelParams { size: params.registration_voxel_m as f32, ..Default::default() };
-    let down = voxel_downsample(&station.cloud, &voxel).map_err(|e| err(&e))?;
+    let voxel = VoxelParams { size: Some(params.registration_voxel_m as f32), ..Default::default() };
+    let down = voxel_downsample(&station.cloud, &voxel).map_err(|e| err(&e))?.cloud;
     let index = KnnIndex::build(&down.points).map_err(|e| err(&e))?;
     let normals = estimate_normals(&down.points, &index, &NormalParams { k: params.normal_k, ..Default::default() })
         .map_err(|e| err(&e))?;
@@ -264,9 +264,10 @@ pub fn merge_stations(stations: &[StationCloud], params: &MergeParams) -> Result
         }
     }
     if params.output_voxel_m > 0.0 {
-        let voxel = VoxelParams { size: params.output_voxel_m as f32, ..Default::default() };
+        let voxel = VoxelParams { size: Some(params.output_voxel_m as f32), ..Default::default() };
         merged = voxel_downsample(&merged, &voxel)
-            .map_err(|e| MergeError::Cloud { station: "merged".into(), message: e.to_string() })?;
+            .map_err(|e| MergeError::Cloud { station: "merged".into(), message: e.to_string() })?
+            .cloud;
     }
     let stations_out = stations
         .iter()

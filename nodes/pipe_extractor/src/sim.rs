@@ -273,26 +273,26 @@ impl Scene {
     /// First hit along a unit-direction ray within `max_range`.
     pub fn cast(&self, o: &Point3<f64>, dir: &Vector3<f64>, max_range: f64, boxes: &[(Isometry3<f32>, Cuboid)]) -> Option<(f64, Hit)> {
         let mut best: Option<(f64, Hit)> = None;
-        let mut consider = |t: f64, h: Hit| {
+        let consider = |best: &mut Option<(f64, Hit)>, t: f64, h: Hit| {
             if t < max_range && best.is_none_or(|b| t < b.0) {
-                best = Some((t, h));
+                *best = Some((t, h));
             }
         };
         for (i, p) in self.pipes.iter().enumerate() {
             if let Some(t) = ray_pipe(o, dir, p) {
-                consider(t, Hit::Pipe(i));
+                consider(&mut best, t, Hit::Pipe(i));
             }
         }
         for (i, e) in self.elbows.iter().enumerate() {
             if let Some(t) = e.ray(o, dir, max_range) {
-                consider(t, Hit::Elbow(i));
+                consider(&mut best, t, Hit::Elbow(i));
             }
         }
         let ray = Ray::new(Point3::new(o.x as f32, o.y as f32, o.z as f32), Vector3::new(dir.x as f32, dir.y as f32, dir.z as f32));
         let limit = best.map_or(max_range, |b| b.0) as f32;
         for (i, (iso, cub)) in boxes.iter().enumerate() {
             if let Some(t) = cub.cast_ray(iso, &ray, limit, true) {
-                consider(f64::from(t), Hit::Obstacle(i));
+                consider(&mut best, f64::from(t), Hit::Obstacle(i));
             }
         }
         best

@@ -59,7 +59,11 @@ fn a_station_is_scanned_reported_and_persisted() {
         let d = [w.x, 8.0 - w.x, w.y, 5.0 - w.y, w.z, 2.8 - w.z].into_iter().fold(f64::INFINITY, f64::min);
         assert!(d.abs() < 0.01, "point {w} is {d} m from every surface");
     }
-    assert_eq!(store.records().unwrap(), vec![record]);
+    let stored = store.records().unwrap();
+    assert_eq!(stored.len(), 1);
+    assert_eq!((stored[0].station_id.as_str(), stored[0].point_count, &stored[0].uri), ("s1", record.point_count, &record.uri));
+    // JSON keeps poses to the last bit or so.
+    assert!(stored[0].pose.iter().zip(&record.pose).all(|(a, b)| (a - b).abs() < 1e-12));
 }
 
 #[test]

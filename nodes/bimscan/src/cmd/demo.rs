@@ -2,9 +2,8 @@
 //!
 //! Each step is the same `bimscan` subcommand a user would run (started as a child process,
 //! so what the demo shows is exactly what the command line does):
-//! site IFC → `map` → `plan` → simulated drive with hidden obstacles → `obstacles` →
-//! re-`plan` → `scan` (FARO workflow on the simulated S70 over the as-built building) →
-//! `merge` → `walls` and `pipes`. A `summary.json` and `index.html` tie the outputs together.
+//! site IFC → `map` → `plan` → `scan` (FARO workflow on the simulated S70 over the
+//! as-built building with obstacles the BIM does not know) → `merge` → `walls` and `pipes`. A `summary.json` and `index.html` tie the outputs together.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -98,22 +97,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let plan_dir = out.join("plan");
     run_step(&mut steps, "plan", &[&map_yaml, &"--bim", &bim_json, &"--start", &"1.0,5.0", &"-o", &plan_dir])?;
 
-    // Drive the first plan's tour once with the 2D lidar, gate and map obstacles, re-plan.
-    let drive = out.join("drive.mcap");
-    let mut stations_json = plan_dir.join("stations.json");
-    let drive_ok = super::drive::record_drive(&map_yaml, &world, &stations_json, &drive, [1.0, 5.0])
-        .map(|summary| println!("demo: {summary}"));
-    match drive_ok {
-        Ok(()) => {
-            let obstacles_dir = out.join("obstacles");
-            run_step(&mut steps, "obstacles", &[&"--map", &map_yaml, &"--bag", &drive, &"-o", &obstacles_dir])?;
-            let replan_dir = out.join("replan");
-            let updated = obstacles_dir.join("map_updated.yaml");
-            run_step(&mut steps, "plan", &[&updated, &"--bim", &bim_json, &"--start", &"1.0,5.0", &"-o", &replan_dir])?;
-            stations_json = replan_dir.join("stations.json");
-        }
-        Err(e) => println!("demo: lidar drive skipped: {e:#}"),
-    }
+    let stations_json = plan_dir.join("stations.json");
 
     let scans = out.join("scans");
     let resolution = args.resolution.to_string();

@@ -3,7 +3,6 @@
 pub mod bag;
 pub mod bag_dds;
 pub mod demo;
-pub mod drive;
 pub mod launch;
 pub mod map;
 pub mod merge;

@@ -198,7 +198,8 @@ pub fn scan_all(args: &Args) -> anyhow::Result<Vec<StationRecord>> {
         // The scanner stands at the true pose; the robot reports where it believes it is.
         let believed = perturb(truth, args.pose_error_cm / 100.0, args.seed, k);
         let request = StationRequest {
-            station_id: format!("s{}", s.id),
+            // Planner ids are already names (`s01`); bare numbers get an `s` prefix.
+            station_id: if s.id.starts_with(|c: char| c.is_ascii_alphabetic()) { s.id.clone() } else { format!("s{}", s.id) },
             scanner_pose: truth,
             settings: settings.clone(),
         };
