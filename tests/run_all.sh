@@ -45,7 +45,7 @@ step "2/4 cargo build --workspace --all-targets"
 cargo build --workspace --all-targets || { echo "BUILD FAILED"; exit 1; }
 
 step "3/4 cargo test --workspace --offline (inside a private loopback-only network namespace)"
-tests/netns.sh cargo test --workspace --offline || failed+=("cargo test")
+tests/netns.sh cargo test --workspace --offline --no-fail-fast || failed+=("cargo test")
 
 step "4/4 multi-process and Cyclone DDS interop checks (inside a private network namespace)"
 tests/netns.sh tests/interop/run.sh || failed+=("interop")
