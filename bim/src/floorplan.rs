@@ -142,7 +142,10 @@ pub enum FloorPlanError {
 }
 
 fn invalid(what: impl Into<String>, reason: impl Into<String>) -> FloorPlanError {
-    FloorPlanError::Invalid { what: what.into(), reason: reason.into() }
+    FloorPlanError::Invalid {
+        what: what.into(),
+        reason: reason.into(),
+    }
 }
 
 impl FloorPlan {
@@ -150,25 +153,45 @@ impl FloorPlan {
     pub fn validate(&self) -> Result<(), FloorPlanError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         if !pos(self.height) || !pos(self.slab_thickness) {
-            return Err(invalid("storey", "height and slab_thickness must be positive"));
+            return Err(invalid(
+                "storey",
+                "height and slab_thickness must be positive",
+            ));
         }
         if self.outline.len() < 3 {
             return Err(invalid("outline", "needs at least 3 corners"));
         }
         for (i, w) in self.walls.iter().enumerate() {
             let len = ((w.b[0] - w.a[0]).powi(2) + (w.b[1] - w.a[1]).powi(2)).sqrt();
-            if !pos(len) || !pos(w.thickness) || !w.asbuilt_offset.is_finite() || !w.asbuilt_lean.is_finite() {
-                return Err(invalid(format!("wall {i}"), "needs a length, a positive thickness, finite offsets"));
+            if !pos(len)
+                || !pos(w.thickness)
+                || !w.asbuilt_offset.is_finite()
+                || !w.asbuilt_lean.is_finite()
+            {
+                return Err(invalid(
+                    format!("wall {i}"),
+                    "needs a length, a positive thickness, finite offsets",
+                ));
             }
         }
         for (i, d) in self.doors.iter().enumerate() {
             let Some(w) = self.walls.get(d.wall) else {
-                return Err(invalid(format!("door {i}"), format!("host wall {} does not exist", d.wall)));
+                return Err(invalid(
+                    format!("door {i}"),
+                    format!("host wall {} does not exist", d.wall),
+                ));
             };
             let len = ((w.b[0] - w.a[0]).powi(2) + (w.b[1] - w.a[1]).powi(2)).sqrt();
-            if !(d.offset >= 0.0 && pos(d.width) && d.offset + d.width <= len && pos(d.height) && d.height < self.height)
+            if !(d.offset >= 0.0
+                && pos(d.width)
+                && d.offset + d.width <= len
+                && pos(d.height)
+                && d.height < self.height)
             {
-                return Err(invalid(format!("door {i}"), "must lie inside its wall and below the ceiling"));
+                return Err(invalid(
+                    format!("door {i}"),
+                    "must lie inside its wall and below the ceiling",
+                ));
             }
         }
         Ok(())
@@ -179,29 +202,59 @@ fn guid(model: &mut IfcModel, kind: &str) -> Value {
     model.next_guid(kind)
 }
 
-fn placement(model: &mut IfcModel, relative_to: Id, origin: [f64; 3], x_axis: [f64; 3]) -> Result<Id, StepError> {
+fn placement(
+    model: &mut IfcModel,
+    relative_to: Id,
+    origin: [f64; 3],
+    x_axis: [f64; 3],
+) -> Result<Id, StepError> {
     let rel = model.axis2_placement(origin, Some([0.0, 0.0, 1.0]), Some(x_axis))?;
-    model.writer().add("IFCLOCALPLACEMENT", &[relative_to.into(), rel.into()])
+    model
+        .writer()
+        .add("IFCLOCALPLACEMENT", &[relative_to.into(), rel.into()])
 }
 
 fn extrude(model: &mut IfcModel, profile: Id, z0: f64, depth: f64) -> Result<Id, StepError> {
     let pos = model.axis2_placement([0.0, 0.0, z0], None, None)?;
     let up = model.direction([0.0, 0.0, 1.0])?;
-    model.writer().add("IFCEXTRUDEDAREASOLID", &[profile.into(), pos.into(), up.into(), Value::Real(depth)])
+    model.writer().add(
+        "IFCEXTRUDEDAREASOLID",
+        &[profile.into(), pos.into(), up.into(), Value::Real(depth)],
+    )
 }
 
-fn rectangle(model: &mut IfcModel, center: [f64; 2], x_dim: f64, y_dim: f64) -> Result<Id, StepError> {
+fn rectangle(
+    model: &mut IfcModel,
+    center: [f64; 2],
+    x_dim: f64,
+    y_dim: f64,
+) -> Result<Id, StepError> {
     let loc = model.point2(center)?;
-    let pos2 = model.writer().add("IFCAXIS2PLACEMENT2D", &[loc.into(), Value::Null])?;
+    let pos2 = model
+        .writer()
+        .add("IFCAXIS2PLACEMENT2D", &[loc.into(), Value::Null])?;
     model.writer().add(
         "IFCRECTANGLEPROFILEDEF",
-        &[Value::Enum("AREA"), Value::Null, pos2.into(), Value::Real(x_dim), Value::Real(y_dim)],
+        &[
+            Value::Enum("AREA"),
+            Value::Null,
+            pos2.into(),
+            Value::Real(x_dim),
+            Value::Real(y_dim),
+        ],
     )
 }
 
 /// Writes a rooted product; contained in the storey unless it is an opening (openings
 /// belong to their wall through IfcRelVoidsElement).
-fn product(model: &mut IfcModel, entity: &str, name: &str, placement: Id, shape: Id, tail: &[Value]) -> Result<Id, StepError> {
+fn product(
+    model: &mut IfcModel,
+    entity: &str,
+    name: &str,
+    placement: Id,
+    shape: Id,
+    tail: &[Value],
+) -> Result<Id, StepError> {
     let mut args = vec![
         guid(model, entity),
         model.owner_history.into(),
@@ -223,22 +276,39 @@ fn product(model: &mut IfcModel, entity: &str, name: &str, placement: Id, shape:
 /// The body of a wall in its placement (x along the axis, y to the left): a box centred on
 /// the axis, extended by half the thickness at both ends so corners close. A leaning wall is
 /// an extrusion along a slanted direction.
-fn wall_body(model: &mut IfcModel, len: f64, wall: &PlanWall, height: f64, variant: Variant) -> Result<Id, StepError> {
+fn wall_body(
+    model: &mut IfcModel,
+    len: f64,
+    wall: &PlanWall,
+    height: f64,
+    variant: Variant,
+) -> Result<Id, StepError> {
     let (offset, lean) = match variant {
         Variant::Design => (0.0, 0.0),
         Variant::AsBuilt => (wall.asbuilt_offset, wall.asbuilt_lean),
     };
-    let profile = rectangle(model, [len / 2.0, offset], len + wall.thickness, wall.thickness)?;
+    let profile = rectangle(
+        model,
+        [len / 2.0, offset],
+        len + wall.thickness,
+        wall.thickness,
+    )?;
     let pos = model.axis2_placement([0.0, 0.0, 0.0], None, None)?;
     let dir = model.direction([0.0, lean / height, 1.0])?;
     // The extrusion depth is measured along the slanted direction.
     let depth = (height * height + lean * lean).sqrt();
-    let solid = model.writer().add("IFCEXTRUDEDAREASOLID", &[profile.into(), pos.into(), dir.into(), Value::Real(depth)])?;
+    let solid = model.writer().add(
+        "IFCEXTRUDEDAREASOLID",
+        &[profile.into(), pos.into(), dir.into(), Value::Real(depth)],
+    )?;
     model.body_shape("SweptSolid", &[solid])
 }
 
 /// Writes the plan as IFC4 STEP text. Returns the text and each wall's GlobalId.
-pub fn write_floorplan(plan: &FloorPlan, variant: Variant) -> Result<(String, Vec<String>), FloorPlanError> {
+pub fn write_floorplan(
+    plan: &FloorPlan,
+    variant: Variant,
+) -> Result<(String, Vec<String>), FloorPlanError> {
     plan.validate()?;
     let mut model = IfcModel::new(ProjectInfo {
         name: plan.name.clone(),
@@ -251,7 +321,12 @@ pub fn write_floorplan(plan: &FloorPlan, variant: Variant) -> Result<(String, Ve
     for (i, w) in plan.walls.iter().enumerate() {
         let (dx, dy) = (w.b[0] - w.a[0], w.b[1] - w.a[1]);
         let len = (dx * dx + dy * dy).sqrt();
-        let pl = placement(&mut model, storey, [w.a[0], w.a[1], 0.0], [dx / len, dy / len, 0.0])?;
+        let pl = placement(
+            &mut model,
+            storey,
+            [w.a[0], w.a[1], 0.0],
+            [dx / len, dy / len, 0.0],
+        )?;
         let body = wall_body(&mut model, len, w, plan.height, variant)?;
         let gv = guid(&mut model, "wall");
         if let Value::Str(s) = &gv {
@@ -284,12 +359,34 @@ pub fn write_floorplan(plan: &FloorPlan, variant: Variant) -> Result<(String, Ve
         let profile = rectangle(&mut model, [d.width / 2.0, shift], d.width, th + 0.3)?;
         let solid = extrude(&mut model, profile, 0.0, d.height)?;
         let body = model.body_shape("SweptSolid", &[solid])?;
-        let opening = product(&mut model, "IFCOPENINGELEMENT", &format!("Opening {k}"), op_pl, body, &[Value::Enum("OPENING")])?;
+        let opening = product(
+            &mut model,
+            "IFCOPENINGELEMENT",
+            &format!("Opening {k}"),
+            op_pl,
+            body,
+            &[Value::Enum("OPENING")],
+        )?;
         let gv = guid(&mut model, "voids");
         let oh = model.owner_history;
-        model.writer().add("IFCRELVOIDSELEMENT", &[gv, oh.into(), Value::Null, Value::Null, wall.into(), opening.into()])?;
+        model.writer().add(
+            "IFCRELVOIDSELEMENT",
+            &[
+                gv,
+                oh.into(),
+                Value::Null,
+                Value::Null,
+                wall.into(),
+                opening.into(),
+            ],
+        )?;
         let door_pl = placement(&mut model, op_pl, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
-        let leaf_profile = rectangle(&mut model, [d.width / 2.0, shift + th / 2.0 + 0.02], d.width, 0.04)?;
+        let leaf_profile = rectangle(
+            &mut model,
+            [d.width / 2.0, shift + th / 2.0 + 0.02],
+            d.width,
+            0.04,
+        )?;
         let leaf = extrude(&mut model, leaf_profile, 0.0, d.height)?;
         let leaf_shape = model.body_shape("SweptSolid", &[leaf])?;
         let tail = [
@@ -299,24 +396,59 @@ pub fn write_floorplan(plan: &FloorPlan, variant: Variant) -> Result<(String, Ve
             Value::Enum("SINGLE_SWING_LEFT"),
             Value::Null,
         ];
-        let door = product(&mut model, "IFCDOOR", &format!("Door {k}"), door_pl, leaf_shape, &tail)?;
+        let door = product(
+            &mut model,
+            "IFCDOOR",
+            &format!("Door {k}"),
+            door_pl,
+            leaf_shape,
+            &tail,
+        )?;
         let gv = guid(&mut model, "fills");
-        model.writer().add("IFCRELFILLSELEMENT", &[gv, oh.into(), Value::Null, Value::Null, opening.into(), door.into()])?;
+        model.writer().add(
+            "IFCRELFILLSELEMENT",
+            &[
+                gv,
+                oh.into(),
+                Value::Null,
+                Value::Null,
+                opening.into(),
+                door.into(),
+            ],
+        )?;
     }
     for (k, c) in plan.columns.iter().enumerate() {
-        let pl = placement(&mut model, storey, [c.center[0], c.center[1], 0.0], [1.0, 0.0, 0.0])?;
+        let pl = placement(
+            &mut model,
+            storey,
+            [c.center[0], c.center[1], 0.0],
+            [1.0, 0.0, 0.0],
+        )?;
         let profile = rectangle(&mut model, [0.0, 0.0], c.size[0], c.size[1])?;
         let solid = extrude(&mut model, profile, 0.0, plan.height)?;
         let body = model.body_shape("SweptSolid", &[solid])?;
-        product(&mut model, "IFCCOLUMN", &format!("Column {k}"), pl, body, &[Value::Enum("COLUMN")])?;
+        product(
+            &mut model,
+            "IFCCOLUMN",
+            &format!("Column {k}"),
+            pl,
+            body,
+            &[Value::Enum("COLUMN")],
+        )?;
     }
-    for (name, z0, kind) in [("Floor slab", -plan.slab_thickness, "FLOOR"), ("Ceiling slab", plan.height, "ROOF")] {
+    for (name, z0, kind) in [
+        ("Floor slab", -plan.slab_thickness, "FLOOR"),
+        ("Ceiling slab", plan.height, "ROOF"),
+    ] {
         let mut pts = Vec::with_capacity(plan.outline.len() + 1);
         for c in plan.outline.iter().chain(std::iter::once(&plan.outline[0])) {
             pts.push(model.point2(*c)?);
         }
         let poly = model.writer().add("IFCPOLYLINE", &[Value::refs(&pts)])?;
-        let profile = model.writer().add("IFCARBITRARYCLOSEDPROFILEDEF", &[Value::Enum("AREA"), Value::Null, poly.into()])?;
+        let profile = model.writer().add(
+            "IFCARBITRARYCLOSEDPROFILEDEF",
+            &[Value::Enum("AREA"), Value::Null, poly.into()],
+        )?;
         let solid = extrude(&mut model, profile, z0, plan.slab_thickness)?;
         let body = model.body_shape("SweptSolid", &[solid])?;
         let pl = placement(&mut model, storey, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;

@@ -5,7 +5,11 @@ use bimscan_bim::floorplan::{write_floorplan, FloorPlan, Variant};
 use bimscan_bim::{ElementKind, Model};
 
 fn site() -> FloorPlan {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/models/demo_site.yaml")).unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/models/demo_site.yaml"
+    ))
+    .unwrap();
     serde_yaml::from_str(&text).unwrap()
 }
 
@@ -19,21 +23,48 @@ fn the_default_site_reads_back_through_the_ifc_path() {
         assert!(model.element_by_guid(id).is_some(), "wall {id} missing");
     }
     assert_eq!(model.doors().len(), plan.doors.len());
-    assert!(model.doors().iter().all(|d| d.host_wall.is_some()), "every door knows its wall");
-    let count = |kind| model.elements().iter().filter(|e| e.kind == kind && !e.mesh.is_empty()).count();
+    assert!(
+        model.doors().iter().all(|d| d.host_wall.is_some()),
+        "every door knows its wall"
+    );
+    let count = |kind| {
+        model
+            .elements()
+            .iter()
+            .filter(|e| e.kind == kind && !e.mesh.is_empty())
+            .count()
+    };
     assert_eq!(count(ElementKind::Column), plan.columns.len());
     assert_eq!(count(ElementKind::Slab), 2);
-    assert_eq!(count(ElementKind::Pipe), plan.pipes.len(), "pipes are meshed");
-    assert_eq!(count(ElementKind::PipeFitting), plan.elbows.len(), "elbows are meshed");
+    assert_eq!(
+        count(ElementKind::Pipe),
+        plan.pipes.len(),
+        "pipes are meshed"
+    );
+    assert_eq!(
+        count(ElementKind::PipeFitting),
+        plan.elbows.len(),
+        "elbows are meshed"
+    );
 }
 
 #[test]
 fn the_bundled_ifc_matches_its_description() {
     // bim/models/demo_site.ifc is generated from demo_site.yaml; this fails when they drift.
     let (text, _) = write_floorplan(&site(), Variant::Design).unwrap();
-    let bundled = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/models/demo_site.ifc")).unwrap();
-    let body = |s: &str| s.lines().filter(|l| !l.starts_with("FILE_NAME")).collect::<Vec<_>>().join("\n");
-    assert!(body(&text) == body(&bundled), "regenerate with `bimscan demo --write-site bim/models/demo_site.ifc`");
+    let bundled =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/models/demo_site.ifc"))
+            .unwrap();
+    let body = |s: &str| {
+        s.lines()
+            .filter(|l| !l.starts_with("FILE_NAME"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert!(
+        body(&text) == body(&bundled),
+        "regenerate with `bimscan demo --write-site bim/models/demo_site.ifc`"
+    );
 }
 
 #[test]
@@ -45,7 +76,12 @@ fn asbuilt_offsets_move_the_truth_walls_only() {
     let (t, _) = Model::from_bytes(truth.as_bytes(), "t.ifc").unwrap();
     // Wall 4 (corridor south, along +x) is shifted by -18 mm along its left normal (+y).
     let ymax = |m: &Model| m.walls().nth(4).unwrap().element.mesh.bounds().unwrap().1[1];
-    assert!((ymax(&t) - ymax(&d) + 0.018).abs() < 1e-5, "{} vs {}", ymax(&t), ymax(&d));
+    assert!(
+        (ymax(&t) - ymax(&d) + 0.018).abs() < 1e-5,
+        "{} vs {}",
+        ymax(&t),
+        ymax(&d)
+    );
 }
 
 #[test]

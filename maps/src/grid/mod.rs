@@ -74,7 +74,10 @@ pub struct OccupancyGrid {
 impl OccupancyGrid {
     /// A grid with every cell set to `value`.
     pub fn filled(geometry: GridGeometry, value: i8) -> Self {
-        Self { geometry, data: vec![value; geometry.len()] }
+        Self {
+            geometry,
+            data: vec![value; geometry.len()],
+        }
     }
 
     /// Index of cell (`col`, `row`) in [`Self::data`].

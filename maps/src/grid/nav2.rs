@@ -100,15 +100,26 @@ fn bool_or_int<'de, D: serde::Deserializer<'de>>(d: D) -> Result<bool, D::Error>
 
 /// Reads a Nav2 map (YAML and its PGM/PNG image).
 pub fn read_map(yaml_path: &Path) -> Result<OccupancyGrid, MapIoError> {
-    let text = std::fs::read_to_string(yaml_path)
-        .map_err(|source| MapIoError::Io { path: yaml_path.into(), source })?;
-    let bad = |reason: String| MapIoError::Yaml { path: yaml_path.into(), reason };
+    let text = std::fs::read_to_string(yaml_path).map_err(|source| MapIoError::Io {
+        path: yaml_path.into(),
+        source,
+    })?;
+    let bad = |reason: String| MapIoError::Yaml {
+        path: yaml_path.into(),
+        reason,
+    };
     let meta: MapYaml = serde_yaml::from_str(&text).map_err(|e| bad(e.to_string()))?;
     if meta.origin.len() != 3 {
-        return Err(bad(format!("origin must have 3 elements [x, y, yaw], got {}", meta.origin.len())));
+        return Err(bad(format!(
+            "origin must have 3 elements [x, y, yaw], got {}",
+            meta.origin.len()
+        )));
     }
     if !(meta.resolution.is_finite() && meta.resolution > 0.0) {
-        return Err(bad(format!("resolution must be a positive number, got {}", meta.resolution)));
+        return Err(bad(format!(
+            "resolution must be a positive number, got {}",
+            meta.resolution
+        )));
     }
     if meta.origin[2].abs() > 1e-9 {
         return Err(bad(format!(
@@ -142,7 +153,11 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyGrid, MapIoError> {
             } else if alpha < 255 {
                 UNKNOWN
             } else {
-                let p = if meta.negate { v as f64 / 255.0 } else { (255.0 - v as f64) / 255.0 };
+                let p = if meta.negate {
+                    v as f64 / 255.0
+                } else {
+                    (255.0 - v as f64) / 255.0
+                };
                 if p > meta.occupied_thresh {
                     OCCUPIED
                 } else if p < meta.free_thresh {
@@ -178,13 +193,22 @@ pub fn write_map(grid: &OccupancyGrid, yaml_path: &Path) -> Result<(), MapIoErro
             });
         }
     }
-    std::fs::write(&pgm_path, pgm).map_err(|source| MapIoError::Io { path: pgm_path.clone(), source })?;
-    let image = pgm_path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    std::fs::write(&pgm_path, pgm).map_err(|source| MapIoError::Io {
+        path: pgm_path.clone(),
+        source,
+    })?;
+    let image = pgm_path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let yaml = format!(
         "image: {image}\nmode: trinary\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
         g.resolution, g.origin[0], g.origin[1]
     );
-    std::fs::write(yaml_path, yaml).map_err(|source| MapIoError::Io { path: yaml_path.into(), source })
+    std::fs::write(yaml_path, yaml).map_err(|source| MapIoError::Io {
+        path: yaml_path.into(),
+        source,
+    })
 }
 
 /// A decoded grey image with optional alpha.
@@ -204,8 +228,14 @@ impl GreyImage {
 }
 
 fn image_decode(path: &Path) -> Result<GreyImage, MapIoError> {
-    let bytes = std::fs::read(path).map_err(|source| MapIoError::Io { path: path.into(), source })?;
-    let bad = |reason: String| MapIoError::Image { path: path.into(), reason };
+    let bytes = std::fs::read(path).map_err(|source| MapIoError::Io {
+        path: path.into(),
+        source,
+    })?;
+    let bad = |reason: String| MapIoError::Image {
+        path: path.into(),
+        reason,
+    };
     if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
         return parse_pgm(&bytes).map_err(bad);
     }
@@ -216,7 +246,12 @@ fn image_decode(path: &Path) -> Result<GreyImage, MapIoError> {
     let raw = la.into_raw();
     let grey = raw.iter().step_by(2).copied().collect();
     let alpha = has_alpha.then(|| raw.iter().skip(1).step_by(2).copied().collect());
-    Ok(GreyImage { width: w, height: h, grey, alpha })
+    Ok(GreyImage {
+        width: w,
+        height: h,
+        grey,
+        alpha,
+    })
 }
 
 /// Parses binary (P5) or ASCII (P2) PGM with maxval ≤ 255; values are rescaled to 0..255.
@@ -255,7 +290,10 @@ fn parse_pgm(bytes: &[u8]) -> Result<GreyImage, String> {
     let grey = if binary {
         pos += 1; // the single whitespace after maxval
         let data = bytes.get(pos..pos + n).ok_or_else(|| {
-            format!("PGM data is short: {} bytes for {width}x{height}", bytes.len().saturating_sub(pos))
+            format!(
+                "PGM data is short: {} bytes for {width}x{height}",
+                bytes.len().saturating_sub(pos)
+            )
         })?;
         data.iter().map(|&v| scale(v as usize)).collect()
     } else {
@@ -263,14 +301,23 @@ fn parse_pgm(bytes: &[u8]) -> Result<GreyImage, String> {
         let vals: Vec<u8> = text
             .split_ascii_whitespace()
             .take(n)
-            .map(|t| t.parse::<usize>().map(scale).map_err(|_| format!("bad PGM value {t:?}")))
+            .map(|t| {
+                t.parse::<usize>()
+                    .map(scale)
+                    .map_err(|_| format!("bad PGM value {t:?}"))
+            })
             .collect::<Result<_, _>>()?;
         if vals.len() != n {
             return Err(format!("PGM data is short: {} of {n} values", vals.len()));
         }
         vals
     };
-    Ok(GreyImage { width, height, grey, alpha: None })
+    Ok(GreyImage {
+        width,
+        height,
+        grey,
+        alpha: None,
+    })
 }
 
 #[cfg(test)]
@@ -279,7 +326,12 @@ mod tests {
 
     #[test]
     fn round_trip_keeps_cells_and_origin() {
-        let geometry = GridGeometry { width: 7, height: 5, resolution: 0.05, origin: [-1.25, 2.5] };
+        let geometry = GridGeometry {
+            width: 7,
+            height: 5,
+            resolution: 0.05,
+            origin: [-1.25, 2.5],
+        };
         let mut grid = OccupancyGrid::filled(geometry, FREE);
         grid.set(0, 0, OCCUPIED);
         grid.set(6, 4, UNKNOWN);

@@ -29,7 +29,11 @@ pub fn to_msg(grid: &OccupancyGrid, header: Header) -> GridMsg {
             width: g.width as u32,
             height: g.height as u32,
             origin: Pose {
-                position: Point { x: g.origin[0], y: g.origin[1], z: 0.0 },
+                position: Point {
+                    x: g.origin[0],
+                    y: g.origin[1],
+                    z: 0.0,
+                },
                 orientation: Quaternion::default(),
             },
         },
@@ -43,7 +47,9 @@ pub fn from_msg(msg: &GridMsg) -> Result<OccupancyGrid, RosGridError> {
     msg.validate()?;
     let yaw = msg.info.origin.orientation.yaw().unwrap_or(0.0);
     if yaw.abs() > 1e-9 {
-        return Err(RosGridError::Rotated { yaw_deg: yaw.to_degrees() });
+        return Err(RosGridError::Rotated {
+            yaw_deg: yaw.to_degrees(),
+        });
     }
     Ok(OccupancyGrid {
         geometry: GridGeometry {
@@ -63,11 +69,19 @@ mod tests {
 
     #[test]
     fn round_trip_and_rejections() {
-        let geometry = GridGeometry { width: 3, height: 2, resolution: 0.05, origin: [-1.5, 2.0] };
+        let geometry = GridGeometry {
+            width: 3,
+            height: 2,
+            resolution: 0.05,
+            origin: [-1.5, 2.0],
+        };
         let mut g = OccupancyGrid::filled(geometry, super::super::FREE);
         g.set(2, 1, super::super::OCCUPIED);
         g.set(0, 1, super::super::UNKNOWN);
-        let header = Header { frame_id: "map".into(), ..Header::default() };
+        let header = Header {
+            frame_id: "map".into(),
+            ..Header::default()
+        };
         let msg = to_msg(&g, header);
         assert_eq!(msg.data, vec![0, 0, 0, -1, 0, 100]);
         assert_eq!(msg.info.origin.position.x, -1.5);
@@ -75,7 +89,10 @@ mod tests {
         assert_eq!(back, g);
         let mut rotated = msg.clone();
         rotated.info.origin.orientation = Quaternion::from_yaw(0.5);
-        assert!(matches!(from_msg(&rotated), Err(RosGridError::Rotated { .. })));
+        assert!(matches!(
+            from_msg(&rotated),
+            Err(RosGridError::Rotated { .. })
+        ));
         let mut short = msg;
         short.data.pop();
         assert!(matches!(from_msg(&short), Err(RosGridError::Invalid(_))));

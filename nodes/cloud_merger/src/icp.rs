@@ -31,7 +31,12 @@ pub struct IcpParams {
 
 impl Default for IcpParams {
     fn default() -> Self {
-        Self { schedule: vec![0.5, 0.2, 0.08, 0.03], max_iterations: 30, convergence: 1e-5, damping: 1e-6 }
+        Self {
+            schedule: vec![0.5, 0.2, 0.08, 0.03],
+            max_iterations: 30,
+            convergence: 1e-5,
+            damping: 1e-6,
+        }
     }
 }
 
@@ -54,10 +59,22 @@ pub struct IcpResult {
 }
 
 /// Aligns `source` (points in their own frame) to `target`, starting from `prior`.
-pub fn align(source: &[Point3<f64>], target: &dyn TargetSurface, prior: &Isometry3<f64>, params: &IcpParams) -> IcpResult {
+pub fn align(
+    source: &[Point3<f64>],
+    target: &dyn TargetSurface,
+    prior: &Isometry3<f64>,
+    params: &IcpParams,
+) -> IcpResult {
     use rayon::prelude::*;
     let mut pose = *prior;
-    let mut result = IcpResult { pose, inliers: 0, overlap: 0.0, rms: f64::NAN, iterations: 0, conditioning: 0.0 };
+    let mut result = IcpResult {
+        pose,
+        inliers: 0,
+        overlap: 0.0,
+        rms: f64::NAN,
+        iterations: 0,
+        conditioning: 0.0,
+    };
     for &max_dist in &params.schedule {
         for _ in 0..params.max_iterations {
             result.iterations += 1;
@@ -66,7 +83,14 @@ pub fn align(source: &[Point3<f64>], target: &dyn TargetSurface, prior: &Isometr
             let (h, g, n, sq) = source
                 .par_iter()
                 .fold(
-                    || (Matrix6::<f64>::zeros(), Vector6::<f64>::zeros(), 0usize, 0.0f64),
+                    || {
+                        (
+                            Matrix6::<f64>::zeros(),
+                            Vector6::<f64>::zeros(),
+                            0usize,
+                            0.0f64,
+                        )
+                    },
                     |(mut h, mut g, mut n, mut sq), p| {
                         let pw = pose * p;
                         if let Some((q, normal)) = target.nearest(&pw, max_dist) {
@@ -94,7 +118,11 @@ pub fn align(source: &[Point3<f64>], target: &dyn TargetSurface, prior: &Isometr
                 );
             result.inliers = n;
             result.overlap = n as f64 / source.len().max(1) as f64;
-            result.rms = if n > 0 { (sq / n as f64).sqrt() } else { f64::NAN };
+            result.rms = if n > 0 {
+                (sq / n as f64).sqrt()
+            } else {
+                f64::NAN
+            };
             if n < 6 {
                 break;
             }
@@ -150,10 +178,17 @@ mod tests {
     #[test]
     fn recovers_a_known_offset() {
         let truth = Isometry3::identity();
-        let prior = Isometry3::new(Vector3::new(0.06, -0.04, 0.03), Vector3::new(0.01, -0.02, 0.03));
+        let prior = Isometry3::new(
+            Vector3::new(0.06, -0.04, 0.03),
+            Vector3::new(0.01, -0.02, 0.03),
+        );
         let r = align(&corner_points(), &Corner, &prior, &IcpParams::default());
         let err = r.pose.inverse() * truth;
-        assert!(err.translation.vector.norm() < 1e-4, "{:?}", err.translation);
+        assert!(
+            err.translation.vector.norm() < 1e-4,
+            "{:?}",
+            err.translation
+        );
         assert!(err.rotation.angle() < 1e-4);
         assert!(r.overlap > 0.95 && r.rms < 1e-4, "{r:?}");
     }
@@ -163,15 +198,33 @@ mod tests {
         // Only the floor plane: x, y and yaw are unconstrained.
         struct Floor;
         impl TargetSurface for Floor {
-            fn nearest(&self, p: &Point3<f64>, max_dist: f64) -> Option<(Point3<f64>, Vector3<f64>)> {
+            fn nearest(
+                &self,
+                p: &Point3<f64>,
+                max_dist: f64,
+            ) -> Option<(Point3<f64>, Vector3<f64>)> {
                 (p.z.abs() <= max_dist).then_some((Point3::new(p.x, p.y, 0.0), Vector3::z()))
             }
         }
-        let pts: Vec<_> = (0..400).map(|i| Point3::new((i % 20) as f64 * 0.1, (i / 20) as f64 * 0.1, 0.0)).collect();
+        let pts: Vec<_> = (0..400)
+            .map(|i| Point3::new((i % 20) as f64 * 0.1, (i / 20) as f64 * 0.1, 0.0))
+            .collect();
         let prior = Isometry3::translation(0.3, -0.2, 0.05);
         let r = align(&pts, &Floor, &prior, &IcpParams::default());
-        assert!(r.pose.translation.z.abs() < 1e-6, "z is constrained: {:?}", r.pose.translation);
-        assert!((r.pose.translation.x - 0.3).abs() < 1e-3, "x stays: {:?}", r.pose.translation);
-        assert!(r.conditioning < 1e-6, "degeneracy is reported: {}", r.conditioning);
+        assert!(
+            r.pose.translation.z.abs() < 1e-6,
+            "z is constrained: {:?}",
+            r.pose.translation
+        );
+        assert!(
+            (r.pose.translation.x - 0.3).abs() < 1e-3,
+            "x stays: {:?}",
+            r.pose.translation
+        );
+        assert!(
+            r.conditioning < 1e-6,
+            "degeneracy is reported: {}",
+            r.conditioning
+        );
     }
 }

@@ -9,4 +9,6 @@
 pub mod icp;
 pub mod merge;
 
-pub use merge::{merge_stations, MergeError, MergeParams, MergeResult, StationAlignment, StationCloud};
+pub use merge::{
+    merge_stations, MergeError, MergeParams, MergeResult, StationAlignment, StationCloud,
+};

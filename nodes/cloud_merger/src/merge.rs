@@ -92,21 +92,46 @@ impl Default for MergeParams {
 impl MergeParams {
     /// Checks the values.
     pub fn validate(&self) -> Result<(), MergeError> {
-        let bad = |name, value: String, reason| Err(MergeError::BadParameter { name, value, reason });
-        if !(self.registration_voxel_m.is_finite() && (0.001..=1.0).contains(&self.registration_voxel_m)) {
-            return bad("registration_voxel_m", self.registration_voxel_m.to_string(), "must be 0.001..=1 m");
+        let bad = |name, value: String, reason| {
+            Err(MergeError::BadParameter {
+                name,
+                value,
+                reason,
+            })
+        };
+        if !(self.registration_voxel_m.is_finite()
+            && (0.001..=1.0).contains(&self.registration_voxel_m))
+        {
+            return bad(
+                "registration_voxel_m",
+                self.registration_voxel_m.to_string(),
+                "must be 0.001..=1 m",
+            );
         }
         if !(3..=200).contains(&self.normal_k) {
             return bad("normal_k", self.normal_k.to_string(), "must be 3..=200");
         }
-        if self.schedule.is_empty() || self.schedule.iter().any(|d| !(d.is_finite() && *d > 0.0 && *d <= 10.0)) {
-            return bad("schedule", format!("{:?}", self.schedule), "must be distances in (0, 10] m");
+        if self.schedule.is_empty()
+            || self
+                .schedule
+                .iter()
+                .any(|d| !(d.is_finite() && *d > 0.0 && *d <= 10.0))
+        {
+            return bad(
+                "schedule",
+                format!("{:?}", self.schedule),
+                "must be distances in (0, 10] m",
+            );
         }
         if !(0.0..=1.0).contains(&self.min_overlap) {
             return bad("min_overlap", self.min_overlap.to_string(), "must be 0..=1");
         }
         if !(self.output_voxel_m.is_finite() && self.output_voxel_m >= 0.0) {
-            return bad("output_voxel_m", self.output_voxel_m.to_string(), "must be >= 0");
+            return bad(
+                "output_voxel_m",
+                self.output_voxel_m.to_string(),
+                "must be >= 0",
+            );
         }
         Ok(())
     }
@@ -165,12 +190,27 @@ impl TargetSurface for PlacedTarget {
 }
 
 fn registration_copy(station: &StationCloud, params: &MergeParams) -> Result<RegCloud, MergeError> {
-    let err = |e: &dyn std::fmt::Display| MergeError::Cloud { station: station.id.clone(), message: e.to_string() };
-    let voxel = VoxelParams { size: Some(params.registration_voxel_m as f32), ..Default::default() };
-    let down = voxel_downsample(&station.cloud, &voxel).map_err(|e| err(&e))?.cloud;
+    let err = |e: &dyn std::fmt::Display| MergeError::Cloud {
+        station: station.id.clone(),
+        message: e.to_string(),
+    };
+    let voxel = VoxelParams {
+        size: Some(params.registration_voxel_m as f32),
+        ..Default::default()
+    };
+    let down = voxel_downsample(&station.cloud, &voxel)
+        .map_err(|e| err(&e))?
+        .cloud;
     let index = KnnIndex::build(&down.points).map_err(|e| err(&e))?;
-    let normals = estimate_normals(&down.points, &index, &NormalParams { k: params.normal_k, ..Default::default() })
-        .map_err(|e| err(&e))?;
+    let normals = estimate_normals(
+        &down.points,
+        &index,
+        &NormalParams {
+            k: params.normal_k,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| err(&e))?;
     let mut points = Vec::with_capacity(down.len());
     let mut ns = Vec::with_capacity(down.len());
     for (p, n) in down.points.iter().zip(normals.normals.iter()) {
@@ -179,7 +219,10 @@ fn registration_copy(station: &StationCloud, params: &MergeParams) -> Result<Reg
             ns.push(n.cast::<f64>());
         }
     }
-    Ok(RegCloud { points, normals: ns })
+    Ok(RegCloud {
+        points,
+        normals: ns,
+    })
 }
 
 fn build_target(
@@ -196,36 +239,76 @@ fn build_target(
         }
     }
     let f32_points: Vec<Point3<f32>> = points.iter().map(|p| p.cast::<f32>()).collect();
-    let index = KnnIndex::build(&f32_points)
-        .map_err(|e| MergeError::Cloud { station: "placed stations".into(), message: e.to_string() })?;
-    Ok(PlacedTarget { index, points, normals })
+    let index = KnnIndex::build(&f32_points).map_err(|e| MergeError::Cloud {
+        station: "placed stations".into(),
+        message: e.to_string(),
+    })?;
+    Ok(PlacedTarget {
+        index,
+        points,
+        normals,
+    })
 }
 
-fn judge(result: &IcpResult, prior: &Isometry3<f64>, params: &MergeParams) -> (bool, Option<String>) {
+fn judge(
+    result: &IcpResult,
+    prior: &Isometry3<f64>,
+    params: &MergeParams,
+) -> (bool, Option<String>) {
     let delta = result.pose * prior.inverse();
-    let (dt, dr) = (delta.translation.vector.norm(), delta.rotation.angle().to_degrees());
+    let (dt, dr) = (
+        delta.translation.vector.norm(),
+        delta.rotation.angle().to_degrees(),
+    );
     if result.overlap < params.min_overlap {
-        return (false, Some(format!("overlap {:.1} % below min_overlap", result.overlap * 100.0)));
+        return (
+            false,
+            Some(format!(
+                "overlap {:.1} % below min_overlap",
+                result.overlap * 100.0
+            )),
+        );
     }
     if dt > params.max_correction_m || dr > params.max_correction_deg {
-        return (false, Some(format!("correction {dt:.3} m / {dr:.2} deg exceeds the limits")));
+        return (
+            false,
+            Some(format!(
+                "correction {dt:.3} m / {dr:.2} deg exceeds the limits"
+            )),
+        );
     }
     (true, None)
 }
 
 /// Merges station clouds: register in order against the placed ones, refine, concatenate.
-pub fn merge_stations(stations: &[StationCloud], params: &MergeParams) -> Result<MergeResult, MergeError> {
+pub fn merge_stations(
+    stations: &[StationCloud],
+    params: &MergeParams,
+) -> Result<MergeResult, MergeError> {
     params.validate()?;
     if stations.is_empty() {
         return Err(MergeError::NoStations);
     }
-    let regs: Vec<RegCloud> = stations.iter().map(|s| registration_copy(s, params)).collect::<Result<_, _>>()?;
+    let regs: Vec<RegCloud> = stations
+        .iter()
+        .map(|s| registration_copy(s, params))
+        .collect::<Result<_, _>>()?;
     let priors: Vec<Isometry3<f64>> = stations.iter().map(|s| s.prior).collect();
     let mut poses = priors.clone();
     let mut outcome: Vec<(IcpResult, bool, Option<String>)> = Vec::with_capacity(stations.len());
-    let icp = IcpParams { schedule: params.schedule.clone(), ..Default::default() };
+    let icp = IcpParams {
+        schedule: params.schedule.clone(),
+        ..Default::default()
+    };
     outcome.push((
-        IcpResult { pose: poses[0], inliers: 0, overlap: 1.0, rms: 0.0, iterations: 0, conditioning: 1.0 },
+        IcpResult {
+            pose: poses[0],
+            inliers: 0,
+            overlap: 1.0,
+            rms: 0.0,
+            iterations: 0,
+            conditioning: 1.0,
+        },
         true,
         Some("reference station".into()),
     ));
@@ -258,15 +341,23 @@ pub fn merge_stations(stations: &[StationCloud], params: &MergeParams) -> Result
     };
     for (s, pose) in stations.iter().zip(&poses) {
         let pose32: Isometry3<f32> = pose.cast();
-        merged.points.extend(s.cloud.points.iter().map(|p| pose32 * p));
+        merged
+            .points
+            .extend(s.cloud.points.iter().map(|p| pose32 * p));
         if let (Some(dst), Some(src)) = (merged.intensity.as_mut(), s.cloud.intensity.as_ref()) {
             dst.extend_from_slice(src);
         }
     }
     if params.output_voxel_m > 0.0 {
-        let voxel = VoxelParams { size: Some(params.output_voxel_m as f32), ..Default::default() };
+        let voxel = VoxelParams {
+            size: Some(params.output_voxel_m as f32),
+            ..Default::default()
+        };
         merged = voxel_downsample(&merged, &voxel)
-            .map_err(|e| MergeError::Cloud { station: "merged".into(), message: e.to_string() })?
+            .map_err(|e| MergeError::Cloud {
+                station: "merged".into(),
+                message: e.to_string(),
+            })?
             .cloud;
     }
     let stations_out = stations
@@ -278,7 +369,15 @@ pub fn merge_stations(stations: &[StationCloud], params: &MergeParams) -> Result
             let q = pose.rotation.quaternion();
             StationAlignment {
                 id: s.id.clone(),
-                pose: [pose.translation.x, pose.translation.y, pose.translation.z, q.i, q.j, q.k, q.w],
+                pose: [
+                    pose.translation.x,
+                    pose.translation.y,
+                    pose.translation.z,
+                    q.i,
+                    q.j,
+                    q.k,
+                    q.w,
+                ],
                 correction_m: delta.translation.vector.norm(),
                 correction_deg: delta.rotation.angle().to_degrees(),
                 overlap: r.overlap,
@@ -288,5 +387,8 @@ pub fn merge_stations(stations: &[StationCloud], params: &MergeParams) -> Result
             }
         })
         .collect();
-    Ok(MergeResult { cloud: merged, stations: stations_out })
+    Ok(MergeResult {
+        cloud: merged,
+        stations: stations_out,
+    })
 }

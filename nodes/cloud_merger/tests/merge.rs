@@ -2,7 +2,9 @@
 //! poses are off by a few centimetres and a degree, as a robot's localization would be.
 
 use bimscan_cloud_merger::{merge_stations, MergeParams, StationCloud};
-use bimscan_scan_station::{scanner_pose, simulate_scan, NoiseModel, ScanProgress, ScanSettings, Scene};
+use bimscan_scan_station::{
+    scanner_pose, simulate_scan, NoiseModel, ScanProgress, ScanSettings, Scene,
+};
 use nalgebra::{Isometry3, Point3, Vector3};
 
 /// Floor, ceiling and walls of an L-shaped room with a pillar, as triangles.
@@ -14,23 +16,63 @@ fn l_room() -> Vec<[Point3<f64>; 3]> {
         tris.push([p(a), p(c), p(d)]);
     };
     let h = 2.8;
-    let outline = [[0.0, 0.0], [12.0, 0.0], [12.0, 5.0], [5.0, 5.0], [5.0, 10.0], [0.0, 10.0]];
+    let outline = [
+        [0.0, 0.0],
+        [12.0, 0.0],
+        [12.0, 5.0],
+        [5.0, 5.0],
+        [5.0, 10.0],
+        [0.0, 10.0],
+    ];
     for k in 0..outline.len() {
         let (a, b) = (outline[k], outline[(k + 1) % outline.len()]);
-        quad([a[0], a[1], 0.0], [b[0], b[1], 0.0], [b[0], b[1], h], [a[0], a[1], h]);
+        quad(
+            [a[0], a[1], 0.0],
+            [b[0], b[1], 0.0],
+            [b[0], b[1], h],
+            [a[0], a[1], h],
+        );
     }
     for z in [0.0, h] {
         quad([0.0, 0.0, z], [12.0, 0.0, z], [12.0, 5.0, z], [0.0, 5.0, z]);
         quad([0.0, 5.0, z], [5.0, 5.0, z], [5.0, 10.0, z], [0.0, 10.0, z]);
     }
     // A 0.4 m pillar and a box on the floor give the corridor-like arms features.
-    let boxes = [([7.8, 2.3, 0.0], [8.2, 2.7, h]), ([1.0, 7.0, 0.0], [1.8, 7.6, 1.1])];
+    let boxes = [
+        ([7.8, 2.3, 0.0], [8.2, 2.7, h]),
+        ([1.0, 7.0, 0.0], [1.8, 7.6, 1.1]),
+    ];
     for (lo, hi) in boxes {
-        quad([lo[0], lo[1], 0.0], [hi[0], lo[1], 0.0], [hi[0], lo[1], hi[2]], [lo[0], lo[1], hi[2]]);
-        quad([lo[0], hi[1], 0.0], [hi[0], hi[1], 0.0], [hi[0], hi[1], hi[2]], [lo[0], hi[1], hi[2]]);
-        quad([lo[0], lo[1], 0.0], [lo[0], hi[1], 0.0], [lo[0], hi[1], hi[2]], [lo[0], lo[1], hi[2]]);
-        quad([hi[0], lo[1], 0.0], [hi[0], hi[1], 0.0], [hi[0], hi[1], hi[2]], [hi[0], lo[1], hi[2]]);
-        quad([lo[0], lo[1], hi[2]], [hi[0], lo[1], hi[2]], [hi[0], hi[1], hi[2]], [lo[0], hi[1], hi[2]]);
+        quad(
+            [lo[0], lo[1], 0.0],
+            [hi[0], lo[1], 0.0],
+            [hi[0], lo[1], hi[2]],
+            [lo[0], lo[1], hi[2]],
+        );
+        quad(
+            [lo[0], hi[1], 0.0],
+            [hi[0], hi[1], 0.0],
+            [hi[0], hi[1], hi[2]],
+            [lo[0], hi[1], hi[2]],
+        );
+        quad(
+            [lo[0], lo[1], 0.0],
+            [lo[0], hi[1], 0.0],
+            [lo[0], hi[1], hi[2]],
+            [lo[0], lo[1], hi[2]],
+        );
+        quad(
+            [hi[0], lo[1], 0.0],
+            [hi[0], hi[1], 0.0],
+            [hi[0], hi[1], hi[2]],
+            [hi[0], lo[1], hi[2]],
+        );
+        quad(
+            [lo[0], lo[1], hi[2]],
+            [hi[0], lo[1], hi[2]],
+            [hi[0], hi[1], hi[2]],
+            [lo[0], hi[1], hi[2]],
+        );
     }
     tris
 }
@@ -38,12 +80,25 @@ fn l_room() -> Vec<[Point3<f64>; 3]> {
 #[test]
 fn perturbed_station_poses_are_corrected() {
     let scene = Scene::from_triangles(&l_room()).unwrap();
-    let settings = ScanSettings { resolution: 32, ..Default::default() };
-    let truths = [scanner_pose(2.5, 2.5, 0.0, 1.3), scanner_pose(9.5, 2.5, 1.0, 1.3), scanner_pose(2.5, 8.0, -0.7, 1.3)];
+    let settings = ScanSettings {
+        resolution: 32,
+        ..Default::default()
+    };
+    let truths = [
+        scanner_pose(2.5, 2.5, 0.0, 1.3),
+        scanner_pose(9.5, 2.5, 1.0, 1.3),
+        scanner_pose(2.5, 8.0, -0.7, 1.3),
+    ];
     let errors = [
         Isometry3::identity(),
-        Isometry3::new(Vector3::new(0.06, -0.04, 0.01), Vector3::new(0.0, 0.0, 0.017)),
-        Isometry3::new(Vector3::new(-0.05, 0.07, -0.01), Vector3::new(0.003, -0.002, -0.02)),
+        Isometry3::new(
+            Vector3::new(0.06, -0.04, 0.01),
+            Vector3::new(0.0, 0.0, 0.017),
+        ),
+        Isometry3::new(
+            Vector3::new(-0.05, 0.07, -0.01),
+            Vector3::new(0.003, -0.002, -0.02),
+        ),
     ];
     let stations: Vec<StationCloud> = truths
         .iter()
@@ -51,13 +106,23 @@ fn perturbed_station_poses_are_corrected() {
         .enumerate()
         .map(|(i, (truth, err))| StationCloud {
             id: format!("s{i}"),
-            cloud: simulate_scan(&scene, truth, &settings, NoiseModel::default(), i as u64, &ScanProgress::default())
-                .unwrap(),
+            cloud: simulate_scan(
+                &scene,
+                truth,
+                &settings,
+                NoiseModel::default(),
+                i as u64,
+                &ScanProgress::default(),
+            )
+            .unwrap(),
             prior: err * truth,
         })
         .collect();
     let result = merge_stations(&stations, &MergeParams::default()).unwrap();
-    assert_eq!(result.cloud.len(), stations.iter().map(|s| s.cloud.len()).sum::<usize>());
+    assert_eq!(
+        result.cloud.len(),
+        stations.iter().map(|s| s.cloud.len()).sum::<usize>()
+    );
     for (alignment, truth) in result.stations.iter().zip(&truths) {
         let [x, y, z, qx, qy, qz, qw] = alignment.pose;
         let pose = Isometry3::from_parts(
@@ -66,8 +131,18 @@ fn perturbed_station_poses_are_corrected() {
         );
         let residual = pose.inverse() * truth;
         assert!(alignment.accepted, "{alignment:?}");
-        assert!(residual.translation.vector.norm() < 0.005, "{} off by {:?}", alignment.id, residual.translation);
-        assert!(residual.rotation.angle().to_degrees() < 0.05, "{} rotated by {}", alignment.id, residual.rotation.angle());
+        assert!(
+            residual.translation.vector.norm() < 0.005,
+            "{} off by {:?}",
+            alignment.id,
+            residual.translation
+        );
+        assert!(
+            residual.rotation.angle().to_degrees() < 0.05,
+            "{} rotated by {}",
+            alignment.id,
+            residual.rotation.angle()
+        );
     }
 }
 
@@ -75,8 +150,15 @@ fn perturbed_station_poses_are_corrected() {
 fn absurd_parameters_and_empty_input_are_refused() {
     let err = merge_stations(&[], &MergeParams::default()).unwrap_err();
     assert!(err.to_string().contains("no station"), "{err}");
-    let bad = MergeParams { registration_voxel_m: -1.0, ..Default::default() };
-    let station = StationCloud { id: "a".into(), cloud: Default::default(), prior: Isometry3::identity() };
+    let bad = MergeParams {
+        registration_voxel_m: -1.0,
+        ..Default::default()
+    };
+    let station = StationCloud {
+        id: "a".into(),
+        cloud: Default::default(),
+        prior: Isometry3::identity(),
+    };
     let err = merge_stations(&[station], &bad).unwrap_err();
     assert!(err.to_string().contains("registration_voxel_m"), "{err}");
 }

@@ -82,9 +82,16 @@ impl Component {
 
     /// Parses a component name.
     pub fn parse(s: &str) -> Result<Self> {
-        Self::ALL.into_iter().find(|c| c.name() == s).ok_or_else(|| {
-            PipeError::param("component", s, &format!("unknown; one of {}", Self::ALL.map(|c| c.name()).join(", ")))
-        })
+        Self::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| {
+                PipeError::param(
+                    "component",
+                    s,
+                    &format!("unknown; one of {}", Self::ALL.map(|c| c.name()).join(", ")),
+                )
+            })
     }
 }
 
@@ -104,7 +111,12 @@ pub struct ProjectSetup {
 
 impl Default for ProjectSetup {
     fn default() -> Self {
-        Self { name: "bimscan pipes".into(), description: String::new(), units: "metre".into(), frame: "map".into() }
+        Self {
+            name: "bimscan pipes".into(),
+            description: String::new(),
+            units: "metre".into(),
+            frame: "map".into(),
+        }
     }
 }
 
@@ -123,7 +135,11 @@ pub struct BimParams {
 
 impl Default for BimParams {
     fn default() -> Self {
-        Self { rules: "default".into(), wall_fraction: 0.1, default_bend_diameters: 1.5 }
+        Self {
+            rules: "default".into(),
+            wall_fraction: 0.1,
+            default_bend_diameters: 1.5,
+        }
     }
 }
 
@@ -173,43 +189,94 @@ pub struct PipelineDoc {
 }
 
 fn bad(path: &Path, why: impl Into<String>) -> PipeError {
-    PipeError::BadPipeline { path: path.to_owned(), why: why.into() }
+    PipeError::BadPipeline {
+        path: path.to_owned(),
+        why: why.into(),
+    }
 }
 
 impl PipelineDoc {
     /// Parses pipeline YAML text; `source` labels errors.
     pub fn parse(text: &str, source: &Path) -> Result<Self> {
-        let v: Value = serde_yaml::from_str(text).map_err(|e| bad(source, format!("not valid YAML: {e}")))?;
-        let map = v.as_mapping().ok_or_else(|| bad(source, "top level must be a mapping with name, description, components"))?;
+        let v: Value =
+            serde_yaml::from_str(text).map_err(|e| bad(source, format!("not valid YAML: {e}")))?;
+        let map = v.as_mapping().ok_or_else(|| {
+            bad(
+                source,
+                "top level must be a mapping with name, description, components",
+            )
+        })?;
         for k in map.keys() {
             let k = k.as_str().unwrap_or("?");
             if !["name", "description", "components"].contains(&k) {
                 return Err(bad(source, format!("unknown top-level key {k:?}")));
             }
         }
-        let name = map.get("name").and_then(Value::as_str).ok_or_else(|| bad(source, "missing name"))?.to_string();
-        let description = map.get("description").and_then(Value::as_str).unwrap_or("").to_string();
-        let list = map.get("components").and_then(Value::as_sequence).ok_or_else(|| bad(source, "missing components list"))?;
+        let name = map
+            .get("name")
+            .and_then(Value::as_str)
+            .ok_or_else(|| bad(source, "missing name"))?
+            .to_string();
+        let description = map
+            .get("description")
+            .and_then(Value::as_str)
+            .unwrap_or("")
+            .to_string();
+        let list = map
+            .get("components")
+            .and_then(Value::as_sequence)
+            .ok_or_else(|| bad(source, "missing components list"))?;
         let mut components: Vec<(Component, Value)> = Vec::new();
         for item in list {
             let (c, params) = match item {
                 Value::String(s) => (s.clone(), Value::Mapping(Default::default())),
                 Value::Mapping(m) if m.len() == 1 => {
                     let (k, v) = m.iter().next().expect("one entry");
-                    let k = k.as_str().ok_or_else(|| bad(source, "component names must be strings"))?.to_string();
-                    (k, if v.is_null() { Value::Mapping(Default::default()) } else { v.clone() })
+                    let k = k
+                        .as_str()
+                        .ok_or_else(|| bad(source, "component names must be strings"))?
+                        .to_string();
+                    (
+                        k,
+                        if v.is_null() {
+                            Value::Mapping(Default::default())
+                        } else {
+                            v.clone()
+                        },
+                    )
                 }
                 _ => return Err(bad(source, "each component is `name` or `name: {params}`")),
             };
-            let comp = Component::parse(&c).map_err(|_| bad(source, format!("unknown component {c:?}; known: {}", Component::ALL.map(|c| c.name()).join(", "))))?;
+            let comp = Component::parse(&c).map_err(|_| {
+                bad(
+                    source,
+                    format!(
+                        "unknown component {c:?}; known: {}",
+                        Component::ALL.map(|c| c.name()).join(", ")
+                    ),
+                )
+            })?;
             if let Some((last, _)) = components.last() {
                 if *last >= comp {
-                    return Err(bad(source, format!("component {} must come after {} (data flows {})", last.name(), comp.name(), Component::ALL.map(|c| c.name()).join(" -> "))));
+                    return Err(bad(
+                        source,
+                        format!(
+                            "component {} must come after {} (data flows {})",
+                            last.name(),
+                            comp.name(),
+                            Component::ALL.map(|c| c.name()).join(" -> ")
+                        ),
+                    ));
                 }
             }
             components.push((comp, params));
         }
-        Ok(Self { name, description, components, source: source.to_owned() })
+        Ok(Self {
+            name,
+            description,
+            components,
+            source: source.to_owned(),
+        })
     }
 
     /// Reads a pipeline file.
@@ -221,19 +288,31 @@ impl PipelineDoc {
     /// Applies `component.key[.key...]=value` (value parsed as YAML: numbers, booleans, lists
     /// `[1,2,3]`, `null`). A component not in the pipeline is added at its place in the flow.
     pub fn apply_override(&mut self, assignment: &str) -> Result<()> {
-        let (key, value) = assignment.split_once('=').ok_or_else(|| PipeError::param(assignment, "", "overrides are component.key=value"))?;
+        let (key, value) = assignment
+            .split_once('=')
+            .ok_or_else(|| PipeError::param(assignment, "", "overrides are component.key=value"))?;
         let mut parts = key.trim().split('.');
         let comp = Component::parse(parts.next().unwrap_or(""))?;
         let keys: Vec<&str> = parts.collect();
         if keys.is_empty() || keys.iter().any(|k| k.is_empty()) {
-            return Err(PipeError::param(key, value, "name a parameter: component.key=value"));
+            return Err(PipeError::param(
+                key,
+                value,
+                "name a parameter: component.key=value",
+            ));
         }
-        let parsed: Value = serde_yaml::from_str(value.trim()).map_err(|e| PipeError::param(key, value, &format!("not a value: {e}")))?;
+        let parsed: Value = serde_yaml::from_str(value.trim())
+            .map_err(|e| PipeError::param(key, value, &format!("not a value: {e}")))?;
         let pos = match self.components.iter().position(|(c, _)| *c == comp) {
             Some(p) => p,
             None => {
-                let at = self.components.iter().position(|(c, _)| *c > comp).unwrap_or(self.components.len());
-                self.components.insert(at, (comp, Value::Mapping(Default::default())));
+                let at = self
+                    .components
+                    .iter()
+                    .position(|(c, _)| *c > comp)
+                    .unwrap_or(self.components.len());
+                self.components
+                    .insert(at, (comp, Value::Mapping(Default::default())));
                 at
             }
         };
@@ -247,7 +326,9 @@ impl PipelineDoc {
                 m.insert(Value::String((*k).into()), parsed.clone());
                 break;
             }
-            node = m.entry(Value::String((*k).into())).or_insert(Value::Mapping(Default::default()));
+            node = m
+                .entry(Value::String((*k).into()))
+                .or_insert(Value::Mapping(Default::default()));
         }
         Ok(())
     }
@@ -255,7 +336,9 @@ impl PipelineDoc {
     fn params<T: serde::de::DeserializeOwned + Default>(&self, c: Component) -> Result<Option<T>> {
         match self.components.iter().find(|(k, _)| *k == c) {
             None => Ok(None),
-            Some((_, v)) => serde_yaml::from_value(v.clone()).map(Some).map_err(|e| PipeError::param(c.name(), "", &format!("{e}"))),
+            Some((_, v)) => serde_yaml::from_value(v.clone())
+                .map(Some)
+                .map_err(|e| PipeError::param(c.name(), "", &format!("{e}"))),
         }
     }
 
@@ -269,30 +352,56 @@ impl PipelineDoc {
             #[serde(default)]
             overlap: f32,
         }
-        let tiling = match self.components.iter().find(|(k, _)| *k == Component::Tiling) {
+        let tiling = match self
+            .components
+            .iter()
+            .find(|(k, _)| *k == Component::Tiling)
+        {
             None => None,
             Some((_, v)) => {
-                let t: TilingDoc = serde_yaml::from_value(v.clone()).map_err(|e| PipeError::param("tiling", "", &e.to_string()))?;
+                let t: TilingDoc = serde_yaml::from_value(v.clone())
+                    .map_err(|e| PipeError::param("tiling", "", &e.to_string()))?;
                 use bimscan_maps::cloud::tiles::TileSize;
                 let size = match (t.size, t.divisions) {
                     (Some(s), None) => {
                         if !s.iter().all(|x| x.is_finite() && *x > 0.0) {
-                            return Err(PipeError::param("tiling.size", format!("{s:?}"), "tile edges must be positive"));
+                            return Err(PipeError::param(
+                                "tiling.size",
+                                format!("{s:?}"),
+                                "tile edges must be positive",
+                            ));
                         }
                         TileSize::Metres(s)
                     }
                     (None, Some(d)) => {
                         if d.contains(&0) {
-                            return Err(PipeError::param("tiling.divisions", format!("{d:?}"), "must be >= 1"));
+                            return Err(PipeError::param(
+                                "tiling.divisions",
+                                format!("{d:?}"),
+                                "must be >= 1",
+                            ));
                         }
                         TileSize::Divisions(d)
                     }
-                    _ => return Err(PipeError::param("tiling", "", "give exactly one of size: [x, y, z] or divisions: [nx, ny, nz]")),
+                    _ => {
+                        return Err(PipeError::param(
+                            "tiling",
+                            "",
+                            "give exactly one of size: [x, y, z] or divisions: [nx, ny, nz]",
+                        ))
+                    }
                 };
                 if !(t.overlap >= 0.0 && t.overlap.is_finite()) {
-                    return Err(PipeError::param("tiling.overlap", t.overlap, "must be a non-negative margin"));
+                    return Err(PipeError::param(
+                        "tiling.overlap",
+                        t.overlap,
+                        "must be a non-negative margin",
+                    ));
                 }
-                Some(TileParams { size, overlap: t.overlap })
+                Some(TileParams {
+                    size,
+                    overlap: t.overlap,
+                })
             }
         };
         #[derive(Deserialize, Default)]
@@ -302,18 +411,31 @@ impl PipelineDoc {
             radius: Option<f32>,
             viewpoint: Option<[f32; 3]>,
         }
-        let normals = self.params::<NormalsDoc>(Component::Normals)?.unwrap_or_default();
-        let normals = NormalParams { k: normals.k.unwrap_or(16), radius: normals.radius, viewpoint: normals.viewpoint.map(nalgebra::Point3::from) };
+        let normals = self
+            .params::<NormalsDoc>(Component::Normals)?
+            .unwrap_or_default();
+        let normals = NormalParams {
+            k: normals.k.unwrap_or(16),
+            radius: normals.radius,
+            viewpoint: normals.viewpoint.map(nalgebra::Point3::from),
+        };
         #[derive(Deserialize, Default)]
         #[serde(deny_unknown_fields, default)]
         struct LodDoc {
             size: Option<f32>,
             point_count: Option<usize>,
         }
-        let lod = self.params::<LodDoc>(Component::Lod)?.map(|l| VoxelParams { size: l.size, point_count: l.point_count });
+        let lod = self.params::<LodDoc>(Component::Lod)?.map(|l| VoxelParams {
+            size: l.size,
+            point_count: l.point_count,
+        });
         let project: ProjectSetup = self.params(Component::ProjectSetup)?.unwrap_or_default();
         if !["metre", "millimetre"].contains(&project.units.as_str()) {
-            return Err(PipeError::param("project_setup.units", &project.units, "must be metre or millimetre"));
+            return Err(PipeError::param(
+                "project_setup.units",
+                &project.units,
+                "must be metre or millimetre",
+            ));
         }
         let p = Pipeline {
             name: self.name.clone(),
@@ -388,7 +510,8 @@ mod tests {
     fn parse_override_and_type() {
         let mut d = PipelineDoc::parse(DOC, Path::new("t.yaml")).unwrap();
         d.apply_override("segmentation.theta_th=4").unwrap();
-        d.apply_override("filtering.statistical={k: 8, std_mul: 2.0}").unwrap();
+        d.apply_override("filtering.statistical={k: 8, std_mul: 2.0}")
+            .unwrap();
         d.apply_override("cylinders.fixed_radius=0.05").unwrap();
         let p = d.build().unwrap();
         assert_eq!(p.segmentation.theta_th, 4.0);
@@ -397,7 +520,11 @@ mod tests {
         assert_eq!(p.filtering.unwrap().statistical.unwrap().k, 8);
         assert_eq!(p.project.frame, "site");
         assert!(p.tiling.is_none());
-        assert_eq!(d.components[2].0, Component::Filtering, "inserted in flow order");
+        assert_eq!(
+            d.components[2].0,
+            Component::Filtering,
+            "inserted in flow order"
+        );
     }
 
     #[test]
@@ -406,8 +533,18 @@ mod tests {
         d.apply_override("segmentation.theta=4").unwrap();
         let e = d.build().unwrap_err().to_string();
         assert!(e.contains("segmentation") && e.contains("theta"), "{e}");
-        assert!(PipelineDoc::parse("name: x\ncomponents: [normals, lod]\n", Path::new("x")).unwrap_err().to_string().contains("must come after"));
-        assert!(PipelineDoc::parse("name: x\ncomponents: [voxels]\n", Path::new("x")).unwrap_err().to_string().contains("unknown component"));
+        assert!(
+            PipelineDoc::parse("name: x\ncomponents: [normals, lod]\n", Path::new("x"))
+                .unwrap_err()
+                .to_string()
+                .contains("must come after")
+        );
+        assert!(
+            PipelineDoc::parse("name: x\ncomponents: [voxels]\n", Path::new("x"))
+                .unwrap_err()
+                .to_string()
+                .contains("unknown component")
+        );
         let mut d = PipelineDoc::parse(DOC, Path::new("t.yaml")).unwrap();
         assert!(d.apply_override("segmentation").is_err());
         assert!(d.apply_override("nothing.x=1").is_err());

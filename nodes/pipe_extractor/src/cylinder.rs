@@ -70,9 +70,14 @@ pub struct CylinderFit {
 
 /// The cylinder through two oriented points: axis `n1 × n2`, centre where the normal lines
 /// meet in the plane perpendicular to the axis. `None` when degenerate.
-pub fn cylinder_from_two_points(p1: &Point3<f64>, n1: &Vector3<f64>, p2: &Point3<f64>, n2: &Vector3<f64>) -> Option<Cylinder> {
+pub fn cylinder_from_two_points(
+    p1: &Point3<f64>,
+    n1: &Vector3<f64>,
+    p2: &Point3<f64>,
+    n2: &Vector3<f64>,
+) -> Option<Cylinder> {
     let axis = Unit::try_new(n1.cross(n2), 0.05)?; // normals < ~3° apart: axis undetermined
-    // Closest points of the lines p1 + s n1 and p2 + t n2; their projections coincide.
+                                                   // Closest points of the lines p1 + s n1 and p2 + t n2; their projections coincide.
     let w0 = p1 - p2;
     let (a, b, c) = (n1.dot(n1), n1.dot(n2), n2.dot(n2));
     let (d, e) = (n1.dot(&w0), n2.dot(&w0));
@@ -82,12 +87,22 @@ pub fn cylinder_from_two_points(p1: &Point3<f64>, n1: &Vector3<f64>, p2: &Point3
     }
     let s = (b * e - c * d) / den;
     let center = p1 + n1 * s;
-    let cyl = Cylinder { point: center, axis, radius: 0.0 };
+    let cyl = Cylinder {
+        point: center,
+        axis,
+        radius: 0.0,
+    };
     let r = 0.5 * (cyl.axis_distance(p1) + cyl.axis_distance(p2));
     Some(Cylinder { radius: r, ..cyl })
 }
 
-fn residual_ok(cyl: &Cylinder, p: &Point3<f64>, n: &Vector3<f64>, tol: f64, cos_normal: f64) -> Option<f64> {
+fn residual_ok(
+    cyl: &Cylinder,
+    p: &Point3<f64>,
+    n: &Vector3<f64>,
+    tol: f64,
+    cos_normal: f64,
+) -> Option<f64> {
     let q = p - cyl.point;
     let radial = q - cyl.axis.into_inner() * q.dot(&cyl.axis);
     let d = radial.norm();
@@ -104,15 +119,27 @@ fn residual_ok(cyl: &Cylinder, p: &Point3<f64>, n: &Vector3<f64>, tol: f64, cos_
 
 /// Validates RANSAC parameters; returns a message naming the bad one.
 pub fn check_params(p: &RansacParams) -> Result<(), String> {
-    let pos = |name: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{name} = {v} must be a positive finite number")) };
+    let pos = |name: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(format!("{name} = {v} must be a positive finite number"))
+        }
+    };
     pos("min_radius", p.min_radius)?;
     pos("max_radius", p.max_radius)?;
     pos("tolerance", p.tolerance)?;
     if p.min_radius >= p.max_radius {
-        return Err(format!("min_radius {} must be below max_radius {}", p.min_radius, p.max_radius));
+        return Err(format!(
+            "min_radius {} must be below max_radius {}",
+            p.min_radius, p.max_radius
+        ));
     }
     if !(p.normal_angle_deg > 0.0 && p.normal_angle_deg <= 90.0) {
-        return Err(format!("normal_angle_deg = {} must be in (0, 90]", p.normal_angle_deg));
+        return Err(format!(
+            "normal_angle_deg = {} must be in (0, 90]",
+            p.normal_angle_deg
+        ));
     }
     if !(p.confidence > 0.0 && p.confidence < 1.0) {
         return Err(format!("confidence = {} must be in (0, 1)", p.confidence));
@@ -128,13 +155,22 @@ pub fn check_params(p: &RansacParams) -> Result<(), String> {
 
 /// Finds the best-supported cylinder among `points` with unit `normals` (same length).
 /// Returns `None` when no hypothesis reaches `min_inliers` after refinement.
-pub fn fit_cylinder(points: &[Point3<f64>], normals: &[Vector3<f64>], p: &RansacParams, rng: &mut ChaCha8Rng) -> Option<CylinderFit> {
+pub fn fit_cylinder(
+    points: &[Point3<f64>],
+    normals: &[Vector3<f64>],
+    p: &RansacParams,
+    rng: &mut ChaCha8Rng,
+) -> Option<CylinderFit> {
     let n = points.len();
     if n < p.min_inliers.max(2) || normals.len() != n {
         return None;
     }
     let cos_normal = p.normal_angle_deg.to_radians().cos();
-    let sample: Vec<usize> = if n <= p.score_sample { (0..n).collect() } else { (0..p.score_sample).map(|_| rng.gen_range(0..n)).collect() };
+    let sample: Vec<usize> = if n <= p.score_sample {
+        (0..n).collect()
+    } else {
+        (0..p.score_sample).map(|_| rng.gen_range(0..n)).collect()
+    };
     let tol2 = p.tolerance * p.tolerance;
     let mut best: Option<(f64, Cylinder, usize)> = None;
     let mut needed = p.max_iterations;
@@ -146,7 +182,11 @@ pub fn fit_cylinder(points: &[Point3<f64>], normals: &[Vector3<f64>], p: &Ransac
         if i == j {
             continue;
         }
-        let Some(mut cyl) = cylinder_from_two_points(&points[i], &normals[i], &points[j], &normals[j]) else { continue };
+        let Some(mut cyl) =
+            cylinder_from_two_points(&points[i], &normals[i], &points[j], &normals[j])
+        else {
+            continue;
+        };
         if let Some(r) = p.fixed_radius {
             cyl.radius = r;
         }
@@ -169,21 +209,38 @@ pub fn fit_cylinder(points: &[Point3<f64>], normals: &[Vector3<f64>], p: &Ransac
             best = Some((cost, cyl, count));
             let w = (count as f64 / sample.len() as f64).clamp(1e-6, 1.0 - 1e-9);
             let est = ((1.0 - p.confidence).ln() / (1.0 - w * w).ln()).ceil();
-            needed = if est.is_finite() { (est as usize).max(20) } else { p.max_iterations };
+            needed = if est.is_finite() {
+                (est as usize).max(20)
+            } else {
+                p.max_iterations
+            };
         }
     }
     let (_, cyl, _) = best?;
     refine(points, normals, cyl, p)
 }
 
-fn collect_inliers(points: &[Point3<f64>], normals: &[Vector3<f64>], cyl: &Cylinder, tol: f64, cos_normal: f64) -> Vec<usize> {
-    (0..points.len()).filter(|&k| residual_ok(cyl, &points[k], &normals[k], tol, cos_normal).is_some()).collect()
+fn collect_inliers(
+    points: &[Point3<f64>],
+    normals: &[Vector3<f64>],
+    cyl: &Cylinder,
+    tol: f64,
+    cos_normal: f64,
+) -> Vec<usize> {
+    (0..points.len())
+        .filter(|&k| residual_ok(cyl, &points[k], &normals[k], tol, cos_normal).is_some())
+        .collect()
 }
 
 /// Least-squares refinement (Levenberg-Marquardt on the unsquared residual), alternating with
 /// re-selection of inliers. Free parameters: axis point (2), axis direction (2), radius (1,
 /// unless fixed).
-pub fn refine(points: &[Point3<f64>], normals: &[Vector3<f64>], mut cyl: Cylinder, p: &RansacParams) -> Option<CylinderFit> {
+pub fn refine(
+    points: &[Point3<f64>],
+    normals: &[Vector3<f64>],
+    mut cyl: Cylinder,
+    p: &RansacParams,
+) -> Option<CylinderFit> {
     let cos_normal = p.normal_angle_deg.to_radians().cos();
     let mut inliers = collect_inliers(points, normals, &cyl, p.tolerance, cos_normal);
     for _round in 0..4 {
@@ -204,23 +261,48 @@ pub fn refine(points: &[Point3<f64>], normals: &[Vector3<f64>], mut cyl: Cylinde
     if inliers.len() < p.min_inliers {
         return None;
     }
-    let rms = (inliers.iter().map(|&k| cyl.surface_distance(&points[k]).powi(2)).sum::<f64>() / inliers.len() as f64).sqrt();
-    Some(CylinderFit { cylinder: cyl, inliers, rms })
+    let rms = (inliers
+        .iter()
+        .map(|&k| cyl.surface_distance(&points[k]).powi(2))
+        .sum::<f64>()
+        / inliers.len() as f64)
+        .sqrt();
+    Some(CylinderFit {
+        cylinder: cyl,
+        inliers,
+        rms,
+    })
 }
 
 /// Orthonormal pair perpendicular to `a`.
 pub fn perpendicular_basis(a: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let helper = if a.x.abs() < 0.6 { Vector3::x() } else { Vector3::y() };
+    let helper = if a.x.abs() < 0.6 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let e1 = a.cross(&helper).normalize();
     let e2 = a.cross(&e1);
     (e1, e2)
 }
 
-fn gauss_newton(points: &[Point3<f64>], idx: &[usize], mut cyl: Cylinder, fixed_radius: Option<f64>) -> Option<Cylinder> {
+fn gauss_newton(
+    points: &[Point3<f64>],
+    idx: &[usize],
+    mut cyl: Cylinder,
+    fixed_radius: Option<f64>,
+) -> Option<Cylinder> {
     // Re-centre the axis point at the inlier centroid's projection: keeps q·a small.
-    let centroid = idx.iter().fold(Vector3::zeros(), |acc, &k| acc + points[k].coords) / idx.len() as f64;
+    let centroid = idx
+        .iter()
+        .fold(Vector3::zeros(), |acc, &k| acc + points[k].coords)
+        / idx.len() as f64;
     cyl.point = cyl.at(cyl.axial(&Point3::from(centroid)));
-    let cost = |c: &Cylinder| idx.iter().map(|&k| c.surface_distance(&points[k]).powi(2)).sum::<f64>();
+    let cost = |c: &Cylinder| {
+        idx.iter()
+            .map(|&k| c.surface_distance(&points[k]).powi(2))
+            .sum::<f64>()
+    };
     let mut lambda = 1e-3;
     let mut current = cost(&cyl);
     for _ in 0..30 {
@@ -247,15 +329,22 @@ fn gauss_newton(points: &[Point3<f64>], idx: &[usize], mut cyl: Cylinder, fixed_
         let step = if fixed_radius.is_some() {
             let m4: Matrix4<f64> = jtj.fixed_view::<4, 4>(0, 0).into_owned();
             let g4: Vector4<f64> = jtf.fixed_rows::<4>(0).into_owned();
-            let damped = m4 + Matrix4::from_diagonal(&m4.diagonal()) * lambda + Matrix4::identity() * 1e-12;
+            let damped =
+                m4 + Matrix4::from_diagonal(&m4.diagonal()) * lambda + Matrix4::identity() * 1e-12;
             let s = damped.lu().solve(&(-g4))?;
             Vector5::new(s[0], s[1], s[2], s[3], 0.0)
         } else {
-            let damped = jtj + Matrix5::from_diagonal(&jtj.diagonal()) * lambda + Matrix5::identity() * 1e-12;
+            let damped = jtj
+                + Matrix5::from_diagonal(&jtj.diagonal()) * lambda
+                + Matrix5::identity() * 1e-12;
             damped.lu().solve(&(-jtf))?
         };
         let new_axis = Unit::new_normalize(a + e1 * step[2] + e2 * step[3]);
-        let candidate = Cylinder { point: cyl.point + e1 * step[0] + e2 * step[1], axis: new_axis, radius: (cyl.radius + step[4]).abs() };
+        let candidate = Cylinder {
+            point: cyl.point + e1 * step[0] + e2 * step[1],
+            axis: new_axis,
+            radius: (cyl.radius + step[4]).abs(),
+        };
         let c = cost(&candidate);
         if c <= current {
             let converged = (current - c) <= 1e-12 * current.max(1e-30) || step.norm() < 1e-10;
@@ -281,8 +370,15 @@ fn gauss_newton(points: &[Point3<f64>], idx: &[usize], mut cyl: Cylinder, fixed_
 /// Repeatedly extracts cylinders from one segment, removing the inliers each time, until no
 /// more cylinder with `min_inliers` support is found. Deterministic for a given `p.seed` and
 /// `segment_key` (so tiles processed in parallel give the same result as sequentially).
-pub fn extract_cylinders(points: &[Point3<f64>], normals: &[Vector3<f64>], p: &RansacParams, segment_key: u64, max_cylinders: usize) -> Vec<CylinderFit> {
-    let mut rng = ChaCha8Rng::seed_from_u64(p.seed ^ segment_key.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+pub fn extract_cylinders(
+    points: &[Point3<f64>],
+    normals: &[Vector3<f64>],
+    p: &RansacParams,
+    segment_key: u64,
+    max_cylinders: usize,
+) -> Vec<CylinderFit> {
+    let mut rng =
+        ChaCha8Rng::seed_from_u64(p.seed ^ segment_key.wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let mut remaining: Vec<usize> = (0..points.len()).collect();
     let mut out = Vec::new();
     let mut failures = 0;
@@ -297,7 +393,12 @@ pub fn extract_cylinders(points: &[Point3<f64>], normals: &[Vector3<f64>], p: &R
                     taken[k] = true;
                 }
                 fit.inliers = fit.inliers.iter().map(|&k| remaining[k]).collect();
-                remaining = remaining.iter().zip(&taken).filter(|(_, t)| !**t).map(|(i, _)| *i).collect();
+                remaining = remaining
+                    .iter()
+                    .zip(&taken)
+                    .filter(|(_, t)| !**t)
+                    .map(|(i, _)| *i)
+                    .collect();
                 out.push(fit);
             }
             None => failures += 1,
@@ -312,10 +413,20 @@ mod tests {
     use rand_distr::{Distribution, Normal};
 
     /// Points on a partial cylinder surface with Gaussian radial noise and exact normals.
-    fn synthetic(r: f64, sigma: f64, n: usize, arc: f64, seed: u64) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>, Cylinder) {
+    fn synthetic(
+        r: f64,
+        sigma: f64,
+        n: usize,
+        arc: f64,
+        seed: u64,
+    ) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>, Cylinder) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let axis = Unit::new_normalize(Vector3::new(0.3, -0.2, 1.0));
-        let truth = Cylinder { point: Point3::new(1.0, 2.0, 0.5), axis, radius: r };
+        let truth = Cylinder {
+            point: Point3::new(1.0, 2.0, 0.5),
+            axis,
+            radius: r,
+        };
         let (e1, e2) = perpendicular_basis(&axis);
         let noise = Normal::new(0.0, sigma).unwrap();
         let mut pts = Vec::new();
@@ -346,7 +457,11 @@ mod tests {
         let p = RansacParams::default();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let fit = fit_cylinder(&pts, &nrm, &p, &mut rng).unwrap();
-        assert!((fit.cylinder.radius - truth.radius).abs() < 0.0008, "radius {}", fit.cylinder.radius);
+        assert!(
+            (fit.cylinder.radius - truth.radius).abs() < 0.0008,
+            "radius {}",
+            fit.cylinder.radius
+        );
         assert!(fit.cylinder.axis.dot(&truth.axis).abs() > (1.0f64).to_radians().cos());
         assert!(fit.inliers.len() > 3600);
         assert!((fit.rms - 0.002).abs() < 0.0006, "rms {}", fit.rms);
@@ -355,7 +470,10 @@ mod tests {
     #[test]
     fn fixed_radius_keeps_the_catalogue_size() {
         let (pts, nrm, truth) = synthetic(0.0571, 0.0015, 3000, 4.0, 4);
-        let p = RansacParams { fixed_radius: Some(0.0571), ..Default::default() };
+        let p = RansacParams {
+            fixed_radius: Some(0.0571),
+            ..Default::default()
+        };
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let fit = fit_cylinder(&pts, &nrm, &p, &mut rng).unwrap();
         assert_eq!(fit.cylinder.radius, 0.0571);
@@ -365,7 +483,9 @@ mod tests {
     #[test]
     fn a_plane_is_not_a_cylinder() {
         let mut rng = ChaCha8Rng::seed_from_u64(6);
-        let pts: Vec<Point3<f64>> = (0..3000).map(|_| Point3::new(rng.gen_range(0.0..2.0), rng.gen_range(0.0..2.0), 0.0)).collect();
+        let pts: Vec<Point3<f64>> = (0..3000)
+            .map(|_| Point3::new(rng.gen_range(0.0..2.0), rng.gen_range(0.0..2.0), 0.0))
+            .collect();
         let nrm = vec![Vector3::z(); pts.len()];
         assert!(fit_cylinder(&pts, &nrm, &RansacParams::default(), &mut rng).is_none());
     }
@@ -380,13 +500,26 @@ mod tests {
         let mut radii: Vec<f64> = fits.iter().map(|f| f.cylinder.radius).collect();
         radii.sort_by(f64::total_cmp);
         assert_eq!(radii.len(), 2, "{radii:?}");
-        assert!((radii[0] - 0.03).abs() < 0.001 && (radii[1] - 0.08).abs() < 0.001, "{radii:?}");
+        assert!(
+            (radii[0] - 0.03).abs() < 0.001 && (radii[1] - 0.08).abs() < 0.001,
+            "{radii:?}"
+        );
     }
 
     #[test]
     fn bad_parameters_are_named() {
-        let e = check_params(&RansacParams { min_radius: 0.5, max_radius: 0.1, ..Default::default() }).unwrap_err();
+        let e = check_params(&RansacParams {
+            min_radius: 0.5,
+            max_radius: 0.1,
+            ..Default::default()
+        })
+        .unwrap_err();
         assert!(e.contains("min_radius"));
-        assert!(check_params(&RansacParams { tolerance: f64::NAN, ..Default::default() }).unwrap_err().contains("tolerance"));
+        assert!(check_params(&RansacParams {
+            tolerance: f64::NAN,
+            ..Default::default()
+        })
+        .unwrap_err()
+        .contains("tolerance"));
     }
 }

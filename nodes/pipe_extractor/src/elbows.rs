@@ -50,7 +50,12 @@ impl Default for ElbowParams {
 }
 
 /// Closest points of the lines `p + s u` and `q + t v`: (s, t), or None when parallel.
-fn closest_params(p: &Point3<f64>, u: &Vector3<f64>, q: &Point3<f64>, v: &Vector3<f64>) -> Option<(f64, f64)> {
+fn closest_params(
+    p: &Point3<f64>,
+    u: &Vector3<f64>,
+    q: &Point3<f64>,
+    v: &Vector3<f64>,
+) -> Option<(f64, f64)> {
     let w = p - q;
     let (a, b, c, d, e) = (u.dot(u), u.dot(v), v.dot(v), u.dot(&w), v.dot(&w));
     let den = a * c - b * b;
@@ -59,7 +64,12 @@ fn closest_params(p: &Point3<f64>, u: &Vector3<f64>, q: &Point3<f64>, v: &Vector
 
 /// Centre and frame of the bend arc for a corner, flow directions in/out and a bend radius:
 /// (centre, u from the centre to the arc start, v the tangent at the start, angle rad).
-pub fn bend_frame(corner: &Point3<f64>, d_in: &Vector3<f64>, d_out: &Vector3<f64>, bend_radius: f64) -> Option<(Point3<f64>, Vector3<f64>, Vector3<f64>, f64)> {
+pub fn bend_frame(
+    corner: &Point3<f64>,
+    d_in: &Vector3<f64>,
+    d_out: &Vector3<f64>,
+    bend_radius: f64,
+) -> Option<(Point3<f64>, Vector3<f64>, Vector3<f64>, f64)> {
     let theta = d_in.dot(d_out).clamp(-1.0, 1.0).acos();
     let inward = d_out - d_in * d_in.dot(d_out);
     if inward.norm() < 1e-9 {
@@ -73,7 +83,16 @@ pub fn bend_frame(corner: &Point3<f64>, d_in: &Vector3<f64>, d_out: &Vector3<f64
 
 /// Number of `points` within `tol` of the tube of radius `r` around the bend arc, and their
 /// mean squared residual.
-fn bend_support(points: &[Point3<f64>], centre: &Point3<f64>, u: &Vector3<f64>, v: &Vector3<f64>, theta: f64, bend: f64, r: f64, tol: f64) -> (usize, f64) {
+fn bend_support(
+    points: &[Point3<f64>],
+    centre: &Point3<f64>,
+    u: &Vector3<f64>,
+    v: &Vector3<f64>,
+    theta: f64,
+    bend: f64,
+    r: f64,
+    tol: f64,
+) -> (usize, f64) {
     let mut n = 0;
     let mut ss = 0.0;
     for p in points {
@@ -94,7 +113,15 @@ fn bend_support(points: &[Point3<f64>], centre: &Point3<f64>, u: &Vector3<f64>, 
 
 /// Fits the bend radius to points seen on the bend: a scan over candidate radii (from r to
 /// `max_bend`) maximising support, refined by a finer scan. None with too few points.
-pub fn fit_bend_radius(points: &[Point3<f64>], corner: &Point3<f64>, d_in: &Vector3<f64>, d_out: &Vector3<f64>, r: f64, max_bend: f64, p: &ElbowParams) -> Option<f64> {
+pub fn fit_bend_radius(
+    points: &[Point3<f64>],
+    corner: &Point3<f64>,
+    d_in: &Vector3<f64>,
+    d_out: &Vector3<f64>,
+    r: f64,
+    max_bend: f64,
+    p: &ElbowParams,
+) -> Option<f64> {
     let eval = |bend: f64| -> (usize, f64) {
         match bend_frame(corner, d_in, d_out, bend) {
             Some((c, u, v, th)) => bend_support(points, &c, &u, &v, th, bend, r, p.bend_tolerance),
@@ -131,7 +158,13 @@ pub fn fit_bend_radius(points: &[Point3<f64>], corner: &Point3<f64>, d_in: &Vect
 pub fn find_elbows(pipes: &[Pipe], bend_points: &[Point3<f64>], p: &ElbowParams) -> Vec<Elbow> {
     // Candidate (cost, pipe i, end of i, pipe j, end of j, corner).
     let mut cands = Vec::new();
-    let ends = |pipe: &Pipe, which: usize| if which == 0 { (pipe.start_point(), pipe.end_point()) } else { (pipe.end_point(), pipe.start_point()) };
+    let ends = |pipe: &Pipe, which: usize| {
+        if which == 0 {
+            (pipe.start_point(), pipe.end_point())
+        } else {
+            (pipe.end_point(), pipe.start_point())
+        }
+    };
     for i in 0..pipes.len() {
         for j in i + 1..pipes.len() {
             let (a, b) = (&pipes[i], &pipes[j]);
@@ -149,7 +182,9 @@ pub fn find_elbows(pipes: &[Pipe], bend_points: &[Point3<f64>], p: &ElbowParams)
                     if angle < p.min_angle_deg || angle > p.max_angle_deg {
                         continue;
                     }
-                    let Some((s, t)) = closest_params(&near_a, &d_in, &near_b, &(-d_out)) else { continue };
+                    let Some((s, t)) = closest_params(&near_a, &d_in, &near_b, &(-d_out)) else {
+                        continue;
+                    };
                     let pa = near_a + d_in * s;
                     let pb = near_b - d_out * t;
                     let gap = (pa - pb).norm();
@@ -164,7 +199,20 @@ pub fn find_elbows(pipes: &[Pipe], bend_points: &[Point3<f64>], p: &ElbowParams)
                         continue;
                     }
                     let corner = nalgebra::center(&pa, &pb);
-                    cands.push((s.abs() + t.abs() + gap, i, ei, j, ej, corner, d_in, d_out, angle, r, s, t));
+                    cands.push((
+                        s.abs() + t.abs() + gap,
+                        i,
+                        ei,
+                        j,
+                        ej,
+                        corner,
+                        d_in,
+                        d_out,
+                        angle,
+                        r,
+                        s,
+                        t,
+                    ));
                 }
             }
         }
@@ -182,8 +230,16 @@ pub fn find_elbows(pipes: &[Pipe], bend_points: &[Point3<f64>], p: &ElbowParams)
         // pipe end, so bend <= min(s, t) / tan(θ/2) bounds the search, with slack for gaps.
         let tan_half = (angle.to_radians() / 2.0).tan().max(1e-3);
         let max_bend = ((s.max(t) + r) / tan_half).max(2.0 * r);
-        let local: Vec<Point3<f64>> = bend_points.iter().filter(|q| (*q - corner).norm() <= max_bend * tan_half + 2.0 * r).copied().collect();
-        let bend_radius = if local.len() >= p.min_bend_points { fit_bend_radius(&local, &corner, &d_in, &d_out, r, max_bend, p) } else { None };
+        let local: Vec<Point3<f64>> = bend_points
+            .iter()
+            .filter(|q| (*q - corner).norm() <= max_bend * tan_half + 2.0 * r)
+            .copied()
+            .collect();
+        let bend_radius = if local.len() >= p.min_bend_points {
+            fit_bend_radius(&local, &corner, &d_in, &d_out, r, max_bend, p)
+        } else {
+            None
+        };
         out.push(Elbow {
             id: out.len() as u32,
             pipes: [pipes[i].id, pipes[j].id],
@@ -201,7 +257,16 @@ mod tests {
     use super::*;
 
     fn pipe(id: u32, s: [f64; 3], e: [f64; 3], r: f64) -> Pipe {
-        Pipe { id, start: s, end: e, radius: r, nominal: None, inliers: 100, rms_mm: 1.0, bim_type: None }
+        Pipe {
+            id,
+            start: s,
+            end: e,
+            radius: r,
+            nominal: None,
+            inliers: 100,
+            rms_mm: 1.0,
+            bim_type: None,
+        }
     }
 
     #[test]
@@ -224,7 +289,11 @@ mod tests {
 
     #[test]
     fn parallel_and_skew_pipes_make_no_elbow() {
-        let pipes = vec![pipe(0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.05), pipe(1, [1.1, 0.0, 0.3], [1.1, 2.0, 0.3], 0.05), pipe(2, [0.0, 0.2, 0.0], [1.0, 0.2, 0.0], 0.05)];
+        let pipes = vec![
+            pipe(0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.05),
+            pipe(1, [1.1, 0.0, 0.3], [1.1, 2.0, 0.3], 0.05),
+            pipe(2, [0.0, 0.2, 0.0], [1.0, 0.2, 0.0], 0.05),
+        ];
         assert!(find_elbows(&pipes, &[], &ElbowParams::default()).is_empty());
     }
 
@@ -243,7 +312,16 @@ mod tests {
                 pts.push(c + radial * bend + (radial * psi.cos() + w * psi.sin()) * r);
             }
         }
-        let got = fit_bend_radius(&pts, &corner, &d_in, &d_out, r, 0.5, &ElbowParams::default()).unwrap();
+        let got = fit_bend_radius(
+            &pts,
+            &corner,
+            &d_in,
+            &d_out,
+            r,
+            0.5,
+            &ElbowParams::default(),
+        )
+        .unwrap();
         assert!((got - bend).abs() < 0.01, "{got}");
     }
 }

@@ -56,11 +56,18 @@ pub enum PipeError {
 impl PipeError {
     /// A [`PipeError::BadParameter`].
     pub fn param(name: &str, value: impl std::fmt::Display, why: &str) -> Self {
-        PipeError::BadParameter { name: name.into(), value: value.to_string(), why: why.into() }
+        PipeError::BadParameter {
+            name: name.into(),
+            value: value.to_string(),
+            why: why.into(),
+        }
     }
     /// An [`PipeError::Io`] for `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        PipeError::Io { path: path.into(), source }
+        PipeError::Io {
+            path: path.into(),
+            source,
+        }
     }
 }
 

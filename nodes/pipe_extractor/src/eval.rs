@@ -27,15 +27,39 @@ pub struct Evaluation {
 }
 
 /// Scans `scene`, writes `dir/scan.ply`, runs `pipeline` into `dir/out`, scores.
-pub fn evaluate(scene: &Scene, settings: &ScanSettings, pipeline: &Pipeline, dir: &Path, report: bool) -> Result<Evaluation> {
+pub fn evaluate(
+    scene: &Scene,
+    settings: &ScanSettings,
+    pipeline: &Pipeline,
+    dir: &Path,
+    report: bool,
+) -> Result<Evaluation> {
     let scan = scene.scan(settings);
     let vis = visibility(scene, &scan);
     std::fs::create_dir_all(dir).map_err(|e| PipeError::io(dir, e))?;
     let ply = dir.join("scan.ply");
     let cloud = PointCloud::from_points(scan.points.clone());
-    write_ply(&ply, &cloud, &PlyWriteOptions::default()).map_err(|e| PipeError::Cloud(e.to_string()))?;
-    let opts = RunOptions { input: ply, out_dir: dir.join("out"), from: None, to: None, progress: false, report };
+    write_ply(&ply, &cloud, &PlyWriteOptions::default())
+        .map_err(|e| PipeError::Cloud(e.to_string()))?;
+    let opts = RunOptions {
+        input: ply,
+        out_dir: dir.join("out"),
+        from: None,
+        to: None,
+        progress: false,
+        report,
+    };
     let output = run(pipeline, &opts)?;
-    let score = score(scene, &vis, &output.network, MIN_VISIBLE_POINTS, MIN_VISIBLE_LENGTH);
-    Ok(Evaluation { score, points: scan.points.len(), output })
+    let score = score(
+        scene,
+        &vis,
+        &output.network,
+        MIN_VISIBLE_POINTS,
+        MIN_VISIBLE_LENGTH,
+    );
+    Ok(Evaluation {
+        score,
+        points: scan.points.len(),
+        output,
+    })
 }

@@ -30,13 +30,28 @@ pub struct GeometryParams {
 
 impl Default for GeometryParams {
     fn default() -> Self {
-        Self { catalogue: "asme_b36_10".into(), snap_abs: 0.0025, snap_rel: 0.05, refit_snapped: true, min_length: 0.15, min_length_diameters: 1.5, end_trim: 0.002 }
+        Self {
+            catalogue: "asme_b36_10".into(),
+            snap_abs: 0.0025,
+            snap_rel: 0.05,
+            refit_snapped: true,
+            min_length: 0.15,
+            min_length_diameters: 1.5,
+            end_trim: 0.002,
+        }
     }
 }
 
 /// One pipe from a fit. `points`/`normals` are the arrays the fit's inlier indices refer to.
 /// Returns None when the pipe is too short.
-pub fn pipe_from_fit(fit: &CylinderFit, points: &[Point3<f64>], normals: &[Vector3<f64>], catalogue: Option<&Catalogue>, ransac: &RansacParams, p: &GeometryParams) -> Option<Pipe> {
+pub fn pipe_from_fit(
+    fit: &CylinderFit,
+    points: &[Point3<f64>],
+    normals: &[Vector3<f64>],
+    catalogue: Option<&Catalogue>,
+    ransac: &RansacParams,
+    p: &GeometryParams,
+) -> Option<Pipe> {
     let mut fit = fit.clone();
     let mut nominal = None;
     if let Some(cat) = catalogue {
@@ -45,11 +60,28 @@ pub fn pipe_from_fit(fit: &CylinderFit, points: &[Point3<f64>], normals: &[Vecto
             if diff.abs() <= p.snap_abs.max(p.snap_rel * r_cat) {
                 nominal = Some(size.name.clone());
                 if p.refit_snapped {
-                    let rp = RansacParams { fixed_radius: Some(r_cat), min_inliers: 5, ..ransac.clone() };
-                    let sub_pts: Vec<Point3<f64>> = fit.inliers.iter().map(|&i| points[i]).collect();
-                    let sub_nrm: Vec<Vector3<f64>> = fit.inliers.iter().map(|&i| normals[i]).collect();
-                    if let Some(re) = refine(&sub_pts, &sub_nrm, crate::model::Cylinder { radius: r_cat, ..fit.cylinder }, &rp) {
-                        fit = CylinderFit { inliers: re.inliers.iter().map(|&k| fit.inliers[k]).collect(), ..re };
+                    let rp = RansacParams {
+                        fixed_radius: Some(r_cat),
+                        min_inliers: 5,
+                        ..ransac.clone()
+                    };
+                    let sub_pts: Vec<Point3<f64>> =
+                        fit.inliers.iter().map(|&i| points[i]).collect();
+                    let sub_nrm: Vec<Vector3<f64>> =
+                        fit.inliers.iter().map(|&i| normals[i]).collect();
+                    if let Some(re) = refine(
+                        &sub_pts,
+                        &sub_nrm,
+                        crate::model::Cylinder {
+                            radius: r_cat,
+                            ..fit.cylinder
+                        },
+                        &rp,
+                    ) {
+                        fit = CylinderFit {
+                            inliers: re.inliers.iter().map(|&k| fit.inliers[k]).collect(),
+                            ..re
+                        };
                     } else {
                         fit.cylinder.radius = r_cat;
                     }
@@ -71,7 +103,13 @@ pub fn pipe_from_fit(fit: &CylinderFit, points: &[Point3<f64>], normals: &[Vecto
     if length < p.min_length.max(p.min_length_diameters * 2.0 * cyl.radius) {
         return None;
     }
-    let rms = (fit.inliers.iter().map(|&i| cyl.surface_distance(&points[i]).powi(2)).sum::<f64>() / fit.inliers.len() as f64).sqrt();
+    let rms = (fit
+        .inliers
+        .iter()
+        .map(|&i| cyl.surface_distance(&points[i]).powi(2))
+        .sum::<f64>()
+        / fit.inliers.len() as f64)
+        .sqrt();
     Some(Pipe {
         id: 0,
         start: cyl.at(lo).coords.into(),

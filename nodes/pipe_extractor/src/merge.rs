@@ -24,7 +24,13 @@ pub struct MergeParams {
 
 impl Default for MergeParams {
     fn default() -> Self {
-        Self { angle_deg: 3.0, distance_rel: 0.35, min_distance: 0.012, max_gap: 2.5, radius_rel: 0.12 }
+        Self {
+            angle_deg: 3.0,
+            distance_rel: 0.35,
+            min_distance: 0.012,
+            max_gap: 2.5,
+            radius_rel: 0.12,
+        }
     }
 }
 
@@ -53,7 +59,10 @@ pub fn mergeable(a: &Pipe, b: &Pipe, p: &MergeParams) -> bool {
     }
     // Gap along a's axis between the two extents.
     let ta = (0.0, a.length());
-    let (t1, t2) = ((b.start_point() - sa).dot(&da), (b.end_point() - sa).dot(&da));
+    let (t1, t2) = (
+        (b.start_point() - sa).dot(&da),
+        (b.end_point() - sa).dot(&da),
+    );
     let tb = (t1.min(t2), t1.max(t2));
     let gap = (tb.0 - ta.1).max(ta.0 - tb.1);
     gap <= p.max_gap
@@ -70,11 +79,21 @@ pub fn merge_pair(a: &Pipe, b: &Pipe) -> Pipe {
     let dir = (da * wa + db * wb).normalize();
     let mid = |p: &Pipe| nalgebra::center(&p.start_point(), &p.end_point());
     let centre = Point3::from((mid(a).coords * wa + mid(b).coords * wb) / (wa + wb));
-    let ts = [a.start_point(), a.end_point(), b.start_point(), b.end_point()].map(|q| (q - centre).dot(&dir));
+    let ts = [
+        a.start_point(),
+        a.end_point(),
+        b.start_point(),
+        b.end_point(),
+    ]
+    .map(|q| (q - centre).dot(&dir));
     let lo = ts.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = ts.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let rms = ((a.rms_mm.powi(2) * wa + b.rms_mm.powi(2) * wb) / (wa + wb)).sqrt();
-    let (radius, nominal) = if wa >= wb { (a.radius, a.nominal.clone()) } else { (b.radius, b.nominal.clone()) };
+    let (radius, nominal) = if wa >= wb {
+        (a.radius, a.nominal.clone())
+    } else {
+        (b.radius, b.nominal.clone())
+    };
     Pipe {
         id: a.id.min(b.id),
         start: (centre + dir * lo).coords.into(),
@@ -107,7 +126,11 @@ pub fn merge_pipes(mut pipes: Vec<Pipe>, p: &MergeParams) -> Vec<Pipe> {
         pipes.swap_remove(j);
         pipes[i] = merged;
     }
-    pipes.sort_by(|a, b| b.length().total_cmp(&a.length()).then(a.start[0].total_cmp(&b.start[0])));
+    pipes.sort_by(|a, b| {
+        b.length()
+            .total_cmp(&a.length())
+            .then(a.start[0].total_cmp(&b.start[0]))
+    });
     for (k, pipe) in pipes.iter_mut().enumerate() {
         pipe.id = k as u32;
     }
@@ -117,7 +140,10 @@ pub fn merge_pipes(mut pipes: Vec<Pipe>, p: &MergeParams) -> Vec<Pipe> {
 fn end_gap(a: &Pipe, b: &Pipe) -> f64 {
     let da = a.direction().into_inner();
     let sa = a.start_point();
-    let (t1, t2) = ((b.start_point() - sa).dot(&da), (b.end_point() - sa).dot(&da));
+    let (t1, t2) = (
+        (b.start_point() - sa).dot(&da),
+        (b.end_point() - sa).dot(&da),
+    );
     (t1.min(t2) - a.length()).max(-t1.max(t2))
 }
 
@@ -126,7 +152,16 @@ mod tests {
     use super::*;
 
     fn pipe(id: u32, s: [f64; 3], e: [f64; 3], r: f64) -> Pipe {
-        Pipe { id, start: s, end: e, radius: r, nominal: None, inliers: 100, rms_mm: 1.0, bim_type: None }
+        Pipe {
+            id,
+            start: s,
+            end: e,
+            radius: r,
+            nominal: None,
+            inliers: 100,
+            rms_mm: 1.0,
+            bim_type: None,
+        }
     }
 
     #[test]

@@ -36,7 +36,10 @@ struct Frame {
 
 impl Frame {
     fn px(&self, (u, v): (f64, f64)) -> (f64, f64) {
-        ((u - self.min.0) * self.scale + 10.0, self.h as f64 - 10.0 - (v - self.min.1) * self.scale)
+        (
+            (u - self.min.0) * self.scale + 10.0,
+            self.h as f64 - 10.0 - (v - self.min.1) * self.scale,
+        )
     }
 }
 
@@ -55,7 +58,11 @@ fn colour(k: u32) -> Rgb<u8> {
         _ => (c, 0.0, x),
     };
     let m = v - c;
-    Rgb([((r + m) * 255.0) as u8, ((g + m) * 255.0) as u8, ((b + m) * 255.0) as u8])
+    Rgb([
+        ((r + m) * 255.0) as u8,
+        ((g + m) * 255.0) as u8,
+        ((b + m) * 255.0) as u8,
+    ])
 }
 
 fn disc(img: &mut RgbImage, cx: f64, cy: f64, r: f64, c: Rgb<u8>) {
@@ -77,12 +84,21 @@ fn thick_line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), half_width: f64,
     let steps = (len / 0.7).ceil().max(1.0) as usize;
     for i in 0..=steps {
         let t = i as f64 / steps as f64;
-        disc(img, a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t, half_width, c);
+        disc(
+            img,
+            a.0 + (b.0 - a.0) * t,
+            a.1 + (b.1 - a.1) * t,
+            half_width,
+            c,
+        );
     }
 }
 
 fn render(view: View, cloud: &[Point3<f32>], out: &RunOutput) -> RgbImage {
-    let mut us: Vec<(f64, f64)> = cloud.iter().map(|p| view.uv([f64::from(p.x), f64::from(p.y), f64::from(p.z)])).collect();
+    let mut us: Vec<(f64, f64)> = cloud
+        .iter()
+        .map(|p| view.uv([f64::from(p.x), f64::from(p.y), f64::from(p.z)]))
+        .collect();
     for p in &out.network.pipes {
         us.push(view.uv(p.start));
         us.push(view.uv(p.end));
@@ -90,7 +106,10 @@ fn render(view: View, cloud: &[Point3<f32>], out: &RunOutput) -> RgbImage {
     if us.is_empty() {
         return RgbImage::from_pixel(200, 100, Rgb([255, 255, 255]));
     }
-    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+    let (mut lo, mut hi) = (
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
     for (u, v) in &us {
         lo = (lo.0.min(*u), lo.1.min(*v));
         hi = (hi.0.max(*u), hi.1.max(*v));
@@ -99,7 +118,12 @@ fn render(view: View, cloud: &[Point3<f32>], out: &RunOutput) -> RgbImage {
     let scale = (SIZE - 20) as f64 / span;
     let w = ((hi.0 - lo.0) * scale) as u32 + 20;
     let h = ((hi.1 - lo.1) * scale) as u32 + 20;
-    let f = Frame { min: lo, scale, w, h };
+    let f = Frame {
+        min: lo,
+        scale,
+        w,
+        h,
+    };
     let mut img = RgbImage::from_pixel(w.max(20), h.max(20), Rgb([255, 255, 255]));
     for uv in us.iter().take(cloud.len()) {
         let (x, y) = f.px(*uv);
@@ -111,26 +135,57 @@ fn render(view: View, cloud: &[Point3<f32>], out: &RunOutput) -> RgbImage {
     }
     for p in &out.network.pipes {
         let c = colour(p.id);
-        thick_line(&mut img, f.px(view.uv(p.start)), f.px(view.uv(p.end)), (p.radius * scale).max(1.5), c);
+        thick_line(
+            &mut img,
+            f.px(view.uv(p.start)),
+            f.px(view.uv(p.end)),
+            (p.radius * scale).max(1.5),
+            c,
+        );
     }
     for e in &out.network.elbows {
         let (x, y) = f.px(view.uv(e.corner));
-        disc(&mut img, x, y, (e.radius * scale * 1.3).max(3.0), Rgb([0, 0, 0]));
-        disc(&mut img, x, y, (e.radius * scale).max(2.0), Rgb([255, 210, 0]));
+        disc(
+            &mut img,
+            x,
+            y,
+            (e.radius * scale * 1.3).max(3.0),
+            Rgb([0, 0, 0]),
+        );
+        disc(
+            &mut img,
+            x,
+            y,
+            (e.radius * scale).max(2.0),
+            Rgb([255, 210, 0]),
+        );
     }
     img
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Writes `top.png`, `side.png` and `report.html` into `dir`; returns the paths.
-pub fn write_report(dir: &Path, p: &Pipeline, out: &RunOutput, cloud: &[Point3<f32>], timings: &[StageTiming]) -> Result<Vec<PathBuf>> {
+pub fn write_report(
+    dir: &Path,
+    p: &Pipeline,
+    out: &RunOutput,
+    cloud: &[Point3<f32>],
+    timings: &[StageTiming],
+) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for (view, name) in [(View::Top, "top.png"), (View::Side, "side.png")] {
         let path = dir.join(name);
-        render(view, cloud, out).save(&path).map_err(|e| PipeError::BadFile { path: path.clone(), why: e.to_string() })?;
+        render(view, cloud, out)
+            .save(&path)
+            .map_err(|e| PipeError::BadFile {
+                path: path.clone(),
+                why: e.to_string(),
+            })?;
         files.push(path);
     }
     let mut h = String::new();
@@ -139,7 +194,13 @@ pub fn write_report(dir: &Path, p: &Pipeline, out: &RunOutput, cloud: &[Point3<f
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>bimscan pipes: {}</title><style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 6px;text-align:right}}img{{max-width:100%;border:1px solid #999}}</style></head><body>",
         esc(&p.project.name)
     );
-    let _ = write!(h, "<h1>Pipes: {}</h1><p>Pipeline <b>{}</b>: {}</p>", esc(&p.project.name), esc(&p.name), esc(&p.description));
+    let _ = write!(
+        h,
+        "<h1>Pipes: {}</h1><p>Pipeline <b>{}</b>: {}</p>",
+        esc(&p.project.name),
+        esc(&p.name),
+        esc(&p.description)
+    );
     let s = &out.stats;
     let _ = write!(
         h,
@@ -158,12 +219,20 @@ pub fn write_report(dir: &Path, p: &Pipeline, out: &RunOutput, cloud: &[Point3<f
     }
     h.push_str("</table><h2>Elbows</h2><table><tr><th>id</th><th>pipes</th><th>angle °</th><th>radius mm</th><th>bend radius mm</th><th>corner</th></tr>");
     for e in &out.network.elbows {
-        let bend = e.bend_radius.map_or("not seen".to_string(), |b| format!("{:.0}", b * 1000.0));
+        let bend = e
+            .bend_radius
+            .map_or("not seen".to_string(), |b| format!("{:.0}", b * 1000.0));
         let _ = write!(h, "<tr><td>{}</td><td>{}, {}</td><td>{:.1}</td><td>{:.1}</td><td>{}</td><td>{:.3}, {:.3}, {:.3}</td></tr>", e.id, e.pipes[0], e.pipes[1], e.angle_deg, e.radius * 1000.0, bend, e.corner[0], e.corner[1], e.corner[2]);
     }
     h.push_str("</table><h2>Stage timings</h2><table><tr><th>stage</th><th>seconds</th><th>peak RSS MB</th></tr>");
     for t in timings {
-        let _ = write!(h, "<tr><td style=\"text-align:left\">{}</td><td>{:.3}</td><td>{:.0}</td></tr>", esc(&t.stage), t.seconds, t.peak_rss_mb);
+        let _ = write!(
+            h,
+            "<tr><td style=\"text-align:left\">{}</td><td>{:.3}</td><td>{:.0}</td></tr>",
+            esc(&t.stage),
+            t.seconds,
+            t.peak_rss_mb
+        );
     }
     h.push_str("</table></body></html>\n");
     let path = dir.join("report.html");

@@ -52,7 +52,12 @@ pub struct StageTiming {
 pub fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse::<f64>().ok()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse::<f64>().ok())
+        })
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
@@ -83,7 +88,11 @@ struct Timer {
 impl Timer {
     fn lap(&mut self, stage: &str) {
         let now = Instant::now();
-        self.timings.push(StageTiming { stage: stage.into(), seconds: (now - self.t).as_secs_f64(), peak_rss_mb: peak_rss_mb() });
+        self.timings.push(StageTiming {
+            stage: stage.into(),
+            seconds: (now - self.t).as_secs_f64(),
+            peak_rss_mb: peak_rss_mb(),
+        });
         self.t = now;
     }
 }
@@ -93,7 +102,10 @@ fn runs(c: Component, opts: &RunOptions) -> bool {
 }
 
 fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(v).map_err(|e| PipeError::BadFile { path: path.into(), why: e.to_string() })?;
+    let text = serde_json::to_string_pretty(v).map_err(|e| PipeError::BadFile {
+        path: path.into(),
+        why: e.to_string(),
+    })?;
     std::fs::write(path, text).map_err(|e| PipeError::io(path, e))
 }
 
@@ -108,8 +120,10 @@ pub fn load_catalogue(name: &str) -> Result<Option<Catalogue>> {
     }
     let path = resolve(name, "bim/rules", "catalogue_")?;
     let text = std::fs::read_to_string(&path).map_err(|e| PipeError::io(&path, e))?;
-    let c: Catalogue = serde_yaml::from_str(&text).map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?;
-    c.validate().map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?;
+    let c: Catalogue = serde_yaml::from_str(&text)
+        .map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?;
+    c.validate()
+        .map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?;
     Ok(Some(c))
 }
 
@@ -118,11 +132,14 @@ pub fn load_rules(name: &str) -> Result<RuleSet> {
     let path = resolve(name, "bim/rules", "pipes_")?;
     let text = std::fs::read_to_string(&path).map_err(|e| PipeError::io(&path, e))?;
     let r: RuleSet = if path.extension().is_some_and(|e| e == "json") {
-        serde_json::from_str(&text).map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?
+        serde_json::from_str(&text)
+            .map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?
     } else {
-        serde_yaml::from_str(&text).map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?
+        serde_yaml::from_str(&text)
+            .map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?
     };
-    r.validate().map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?;
+    r.validate()
+        .map_err(|e| PipeError::Rules(format!("{}: {e}", path.display())))?;
     Ok(r)
 }
 
@@ -131,7 +148,13 @@ fn bar(len: u64, msg: &str, show: bool) -> indicatif::ProgressBar {
         return indicatif::ProgressBar::hidden();
     }
     let b = indicatif::ProgressBar::new(len);
-    b.set_style(indicatif::ProgressStyle::with_template("{msg:>14} [{bar:40}] {pos}/{len} tiles {elapsed_precise}").expect("valid template").progress_chars("=> "));
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg:>14} [{bar:40}] {pos}/{len} tiles {elapsed_precise}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
     b.set_message(msg.to_string());
     b
 }
@@ -141,12 +164,24 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
     std::fs::create_dir_all(&opts.out_dir).map_err(|e| PipeError::io(&opts.out_dir, e))?;
     if let (Some(f), Some(t)) = (opts.from, opts.to) {
         if f > t {
-            return Err(PipeError::param("from", f.name(), &format!("comes after to = {}", t.name())));
+            return Err(PipeError::param(
+                "from",
+                f.name(),
+                &format!("comes after to = {}", t.name()),
+            ));
         }
     }
     let stages = TileStages {
-        lod: if runs(Component::Lod, opts) { p.lod } else { None },
-        filtering: if runs(Component::Filtering, opts) { p.filtering.clone() } else { None },
+        lod: if runs(Component::Lod, opts) {
+            p.lod
+        } else {
+            None
+        },
+        filtering: if runs(Component::Filtering, opts) {
+            p.filtering.clone()
+        } else {
+            None
+        },
         normals: Some(p.normals),
         segmentation: Some(p.segmentation.clone()),
         stop_after: opts.to.filter(|t| *t < Component::Segmentation),
@@ -155,15 +190,32 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
     };
     check_stages(&stages)?;
     if let Some(m) = &p.merge {
-        for (n, v) in [("angle_deg", m.angle_deg), ("distance_rel", m.distance_rel), ("min_distance", m.min_distance), ("max_gap", m.max_gap), ("radius_rel", m.radius_rel)] {
+        for (n, v) in [
+            ("angle_deg", m.angle_deg),
+            ("distance_rel", m.distance_rel),
+            ("min_distance", m.min_distance),
+            ("max_gap", m.max_gap),
+            ("radius_rel", m.radius_rel),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(PipeError::param(&format!("merge_geometry.{n}"), v, "must be a non-negative number"));
+                return Err(PipeError::param(
+                    &format!("merge_geometry.{n}"),
+                    v,
+                    "must be a non-negative number",
+                ));
             }
         }
     }
     let catalogue = load_catalogue(&p.geometry.catalogue)?;
-    let rules = if runs(Component::GeometryToBim, opts) { Some(load_rules(&p.bim.rules)?) } else { None };
-    let mut timer = Timer { timings: Vec::new(), t: Instant::now() };
+    let rules = if runs(Component::GeometryToBim, opts) {
+        Some(load_rules(&p.bim.rules)?)
+    } else {
+        None
+    };
+    let mut timer = Timer {
+        timings: Vec::new(),
+        t: Instant::now(),
+    };
     let mut out = RunOutput::default();
     let from = opts.from.unwrap_or(Component::ProjectSetup);
     let mut leftovers: Vec<Point3<f64>> = Vec::new();
@@ -172,29 +224,42 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
     let mut net: PipeNetwork;
     if from <= Component::ScanToGeometry {
         // ---- cloud side ----
-        let (mut cloud, given_normals, given_segments) = if from == Component::ScanToGeometry || from == Component::Cylinders {
-            let (c, report, cols) = read_ply_with(&opts.input, &["nx", "ny", "nz", "segment"]).map_err(cloud_err)?;
-            out.non_finite_dropped = report.non_finite_dropped;
-            let n: Vec<Vector3<f32>> = (0..c.len()).map(|i| Vector3::new(cols[0][i] as f32, cols[1][i] as f32, cols[2][i] as f32)).collect();
-            let s: Vec<i32> = cols[3].iter().map(|v| *v as i32).collect();
-            (c, Some(n), Some(s))
-        } else {
-            let (c, report) = read_cloud(&opts.input).map_err(cloud_err)?;
-            out.non_finite_dropped = report.non_finite_dropped;
-            (c, None, None)
-        };
+        let (mut cloud, given_normals, given_segments) =
+            if from == Component::ScanToGeometry || from == Component::Cylinders {
+                let (c, report, cols) = read_ply_with(&opts.input, &["nx", "ny", "nz", "segment"])
+                    .map_err(cloud_err)?;
+                out.non_finite_dropped = report.non_finite_dropped;
+                let n: Vec<Vector3<f32>> = (0..c.len())
+                    .map(|i| Vector3::new(cols[0][i] as f32, cols[1][i] as f32, cols[2][i] as f32))
+                    .collect();
+                let s: Vec<i32> = cols[3].iter().map(|v| *v as i32).collect();
+                (c, Some(n), Some(s))
+            } else {
+                let (c, report) = read_cloud(&opts.input).map_err(cloud_err)?;
+                out.non_finite_dropped = report.non_finite_dropped;
+                (c, None, None)
+            };
         if p.project.units == "millimetre" {
-            cloud.points.iter_mut().for_each(|q| *q = Point3::from(q.coords * 0.001));
+            cloud
+                .points
+                .iter_mut()
+                .for_each(|q| *q = Point3::from(q.coords * 0.001));
         }
         out.points_read = cloud.len();
         if cloud.is_empty() {
-            return Err(PipeError::Empty(format!("{} holds no finite points", opts.input.display())));
+            return Err(PipeError::Empty(format!(
+                "{} holds no finite points",
+                opts.input.display()
+            )));
         }
         timer.lap("input");
         if opts.to.is_some_and(|t| t < Component::Tiling) {
             return finish_early(out, timer, opts);
         }
-        let tiles = match (&p.tiling, runs(Component::Tiling, opts) && given_normals.is_none()) {
+        let tiles = match (
+            &p.tiling,
+            runs(Component::Tiling, opts) && given_normals.is_none(),
+        ) {
             (Some(tp), true) => tile_cloud(&cloud.points, tp).map_err(cloud_err)?,
             _ => Vec::new(),
         };
@@ -203,7 +268,14 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
         let results: Vec<(TileResult, Vec<bool>)> = if tiles.is_empty() {
             let b = bar(1, "tile stages", opts.progress);
             let n = cloud.len();
-            let r = process_tile(cloud, given_normals, given_segments, &stages, catalogue.as_ref(), 0)?;
+            let r = process_tile(
+                cloud,
+                given_normals,
+                given_segments,
+                &stages,
+                catalogue.as_ref(),
+                0,
+            )?;
             b.finish_and_clear();
             let owned = vec![true; r.points.len()];
             let _ = n;
@@ -216,7 +288,8 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
                 .enumerate()
                 .map(|(ti, tile)| {
                     let sub = cloud.select(&tile.indices);
-                    let r = process_tile(sub, None, None, &stages, catalogue.as_ref(), ti as u64 + 1)?;
+                    let r =
+                        process_tile(sub, None, None, &stages, catalogue.as_ref(), ti as u64 + 1)?;
                     let owned = r.points.iter().map(|q| tile.owns(q)).collect();
                     b.inc(1);
                     Ok((r, owned))
@@ -228,7 +301,12 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
         };
         let per_tile = started.elapsed().as_secs_f64();
         timer.t = Instant::now();
-        timer.timings.push(StageTiming { stage: "lod+filtering+normals+segmentation+cylinders+scan_to_geometry (per tile)".into(), seconds: per_tile, peak_rss_mb: peak_rss_mb() });
+        timer.timings.push(StageTiming {
+            stage: "lod+filtering+normals+segmentation+cylinders+scan_to_geometry (per tile)"
+                .into(),
+            seconds: per_tile,
+            peak_rss_mb: peak_rss_mb(),
+        });
         if let Some(t) = stages.stop_after {
             // Stopped before segmentation: write the processed cloud (owned points only).
             let mut c = PointCloud::default();
@@ -243,7 +321,15 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
             }
             let path = opts.out_dir.join(format!("{}.ply", t.name()));
             let with_normals = t == Component::Normals;
-            write_ply(&path, &c, &PlyWriteOptions { normals: with_normals.then_some(nr.as_slice()), ..Default::default() }).map_err(cloud_err)?;
+            write_ply(
+                &path,
+                &c,
+                &PlyWriteOptions {
+                    normals: with_normals.then_some(nr.as_slice()),
+                    ..Default::default()
+                },
+            )
+            .map_err(cloud_err)?;
             out.files.push(path);
             return finish_early(out, timer, opts);
         }
@@ -259,11 +345,24 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
                 if owned[k] {
                     seg_cloud.points.push(*q);
                     seg_normals.push(r.normals[k]);
-                    seg_ids.push(if r.cylinder[k] >= 0 { base + r.cylinder[k] } else { -1 });
+                    seg_ids.push(if r.cylinder[k] >= 0 {
+                        base + r.cylinder[k]
+                    } else {
+                        -1
+                    });
                 }
             }
             for pp in &r.pipes {
-                pipes.push(pp.clone().unwrap_or(Pipe { id: u32::MAX, start: [0.0; 3], end: [0.0; 3], radius: 0.0, nominal: None, inliers: 0, rms_mm: 0.0, bim_type: None }));
+                pipes.push(pp.clone().unwrap_or(Pipe {
+                    id: u32::MAX,
+                    start: [0.0; 3],
+                    end: [0.0; 3],
+                    radius: 0.0,
+                    nominal: None,
+                    inliers: 0,
+                    rms_mm: 0.0,
+                    bim_type: None,
+                }));
             }
             leftovers.extend(r.leftovers.iter().copied());
         }
@@ -275,11 +374,33 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
         }
         pipes.retain(|pp| pp.id != u32::MAX);
         let seg_path = opts.out_dir.join("segments.ply");
-        let normals_ok = seg_normals.iter().map(|v: &Vector3<f32>| if v.iter().all(|c| c.is_finite()) { *v } else { Vector3::zeros() }).collect::<Vec<_>>();
-        write_ply(&seg_path, &seg_cloud, &PlyWriteOptions { normals: Some(&normals_ok), segment: Some(&seg_ids), ..Default::default() }).map_err(cloud_err)?;
+        let normals_ok = seg_normals
+            .iter()
+            .map(|v: &Vector3<f32>| {
+                if v.iter().all(|c| c.is_finite()) {
+                    *v
+                } else {
+                    Vector3::zeros()
+                }
+            })
+            .collect::<Vec<_>>();
+        write_ply(
+            &seg_path,
+            &seg_cloud,
+            &PlyWriteOptions {
+                normals: Some(&normals_ok),
+                segment: Some(&seg_ids),
+                ..Default::default()
+            },
+        )
+        .map_err(cloud_err)?;
         out.files.push(seg_path);
         timer.lap("write segments.ply");
-        net = PipeNetwork { frame: p.project.frame.clone(), pipes: pipes.clone(), elbows: Vec::new() };
+        net = PipeNetwork {
+            frame: p.project.frame.clone(),
+            pipes: pipes.clone(),
+            elbows: Vec::new(),
+        };
         if opts.report {
             // Keep a thinned copy of the cloud for the report pictures.
             let step = (seg_cloud.len() / 400_000).max(1);
@@ -293,11 +414,20 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
             return finish_early(out, timer, opts);
         }
     } else {
-        let text = std::fs::read_to_string(&opts.input).map_err(|e| PipeError::io(&opts.input, e))?;
-        net = serde_json::from_str(&text).map_err(|e| PipeError::BadFile { path: opts.input.clone(), why: format!("not a geometry JSON ({{frame, pipes, elbows}}): {e}") })?;
+        let text =
+            std::fs::read_to_string(&opts.input).map_err(|e| PipeError::io(&opts.input, e))?;
+        net = serde_json::from_str(&text).map_err(|e| PipeError::BadFile {
+            path: opts.input.clone(),
+            why: format!("not a geometry JSON ({{frame, pipes, elbows}}): {e}"),
+        })?;
         for pp in &net.pipes {
-            if !(pp.radius.is_finite() && pp.radius > 0.0) || pp.start.iter().chain(&pp.end).any(|c| !c.is_finite()) {
-                return Err(PipeError::BadFile { path: opts.input.clone(), why: format!("pipe {} has a non-finite or non-positive geometry", pp.id) });
+            if !(pp.radius.is_finite() && pp.radius > 0.0)
+                || pp.start.iter().chain(&pp.end).any(|c| !c.is_finite())
+            {
+                return Err(PipeError::BadFile {
+                    path: opts.input.clone(),
+                    why: format!("pipe {} has a non-finite or non-positive geometry", pp.id),
+                });
             }
         }
         timer.lap("input");
@@ -317,15 +447,28 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
     let g = opts.out_dir.join("geometry.json");
     write_json(&g, &net)?;
     out.files.push(g);
-    if let Some(rules) = rules.as_ref().filter(|_| runs(Component::GeometryToBim, opts)) {
+    if let Some(rules) = rules
+        .as_ref()
+        .filter(|_| runs(Component::GeometryToBim, opts))
+    {
         let objects = apply_rules(&mut net, rules);
         let info = bimscan_bim::step::ProjectInfo {
             name: p.project.name.clone(),
             description: p.project.description.clone(),
-            creation_time: std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs() as i64).unwrap_or(0),
+            creation_time: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.as_secs() as i64)
+                .unwrap_or(0),
             ..Default::default()
         };
-        let ifc = network_ifc(&net, &objects, catalogue.as_ref(), info, "pipes.ifc", &p.bim)?;
+        let ifc = network_ifc(
+            &net,
+            &objects,
+            catalogue.as_ref(),
+            info,
+            "pipes.ifc",
+            &p.bim,
+        )?;
         let ifc_path = opts.out_dir.join("pipes.ifc");
         std::fs::write(&ifc_path, ifc).map_err(|e| PipeError::io(&ifc_path, e))?;
         let bim_path = opts.out_dir.join("bim.json");
@@ -338,7 +481,8 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
     }
     out.network = net;
     if opts.report {
-        let files = crate::report::write_report(&opts.out_dir, p, &out, &report_cloud, &timer.timings)?;
+        let files =
+            crate::report::write_report(&opts.out_dir, p, &out, &report_cloud, &timer.timings)?;
         out.files.extend(files);
         timer.lap("report");
     }

@@ -33,7 +33,10 @@ pub fn pipe_matches(pred: &Pipe, truth: &TruePipe) -> bool {
     if (pred.radius - truth.radius).abs() > (0.15 * truth.radius).max(0.005) {
         return false;
     }
-    let (a, b) = ((pred.start_point() - ts).dot(&ta), (pred.end_point() - ts).dot(&ta));
+    let (a, b) = (
+        (pred.start_point() - ts).dot(&ta),
+        (pred.end_point() - ts).dot(&ta),
+    );
     let (lo, hi) = (a.min(b), a.max(b));
     let overlap = (hi.min(tl) - lo.max(0.0)).max(0.0);
     overlap >= 0.5 * (hi - lo)
@@ -59,7 +62,16 @@ pub struct Visibility {
 /// Visibility of every true pipe in a simulated scan.
 pub fn visibility(scene: &Scene, scan: &Scan) -> Vec<Visibility> {
     const BIN: f64 = 0.05;
-    let mut bins: Vec<Vec<u32>> = scene.pipes.iter().map(|p| vec![0; ((Point3::from(p.end) - Point3::from(p.start)).norm() / BIN).ceil() as usize + 1]).collect();
+    let mut bins: Vec<Vec<u32>> = scene
+        .pipes
+        .iter()
+        .map(|p| {
+            vec![
+                0;
+                ((Point3::from(p.end) - Point3::from(p.start)).norm() / BIN).ceil() as usize + 1
+            ]
+        })
+        .collect();
     let mut counts = vec![0usize; scene.pipes.len()];
     for (p, h) in scan.points.iter().zip(&scan.hits) {
         if let Hit::Pipe(i) = h {
@@ -90,7 +102,11 @@ pub fn visibility(scene: &Scene, scan: &Scan) -> Vec<Visibility> {
                     gap += 1;
                 }
             }
-            Visibility { points, seen_length, stretches }
+            Visibility {
+                points,
+                seen_length,
+                stretches,
+            }
         })
         .collect()
 }
@@ -127,8 +143,17 @@ pub struct Score {
 }
 
 /// A pipe is "reasonably visible" with >= `min_points` points and >= `min_seen` m of axis seen.
-pub fn score(scene: &Scene, vis: &[Visibility], net: &PipeNetwork, min_points: usize, min_seen: f64) -> Score {
-    let visible: Vec<bool> = vis.iter().map(|v| v.points >= min_points && v.seen_length >= min_seen).collect();
+pub fn score(
+    scene: &Scene,
+    vis: &[Visibility],
+    net: &PipeNetwork,
+    min_points: usize,
+    min_seen: f64,
+) -> Score {
+    let visible: Vec<bool> = vis
+        .iter()
+        .map(|v| v.points >= min_points && v.seen_length >= min_seen)
+        .collect();
     let mut matched_by: Vec<Vec<usize>> = vec![Vec::new(); scene.pipes.len()];
     let mut correct = 0;
     let mut false_positives = Vec::new();
@@ -151,14 +176,33 @@ pub fn score(scene: &Scene, vis: &[Visibility], net: &PipeNetwork, min_points: u
         }
     }
     let visible_pipes = visible.iter().filter(|v| **v).count();
-    let matched_pipes = (0..scene.pipes.len()).filter(|&i| visible[i] && !matched_by[i].is_empty()).count();
-    let missed = (0..scene.pipes.len()).filter(|&i| visible[i] && matched_by[i].is_empty()).collect();
-    let split_pipes = (0..scene.pipes.len()).filter(|&i| visible[i] && vis[i].stretches <= 1 && matched_by[i].len() > 1).collect();
-    let visible_elbow: Vec<bool> = scene.elbows.iter().map(|e| visible[e.pipes[0]] && visible[e.pipes[1]]).collect();
+    let matched_pipes = (0..scene.pipes.len())
+        .filter(|&i| visible[i] && !matched_by[i].is_empty())
+        .count();
+    let missed = (0..scene.pipes.len())
+        .filter(|&i| visible[i] && matched_by[i].is_empty())
+        .collect();
+    let split_pipes = (0..scene.pipes.len())
+        .filter(|&i| visible[i] && vis[i].stretches <= 1 && matched_by[i].len() > 1)
+        .collect();
+    let visible_elbow: Vec<bool> = scene
+        .elbows
+        .iter()
+        .map(|e| visible[e.pipes[0]] && visible[e.pipes[1]])
+        .collect();
     let visible_elbows = visible_elbow.iter().filter(|v| **v).count();
-    let matched_elbows = scene.elbows.iter().enumerate().filter(|(i, t)| visible_elbow[*i] && net.elbows.iter().any(|e| elbow_matches(e, t))).count();
+    let matched_elbows = scene
+        .elbows
+        .iter()
+        .enumerate()
+        .filter(|(i, t)| visible_elbow[*i] && net.elbows.iter().any(|e| elbow_matches(e, t)))
+        .count();
     radius_errors.sort_by(f64::total_cmp);
-    let median = if radius_errors.is_empty() { f64::NAN } else { radius_errors[radius_errors.len() / 2] };
+    let median = if radius_errors.is_empty() {
+        f64::NAN
+    } else {
+        radius_errors[radius_errors.len() / 2]
+    };
     let ratio = |a: usize, b: usize| if b == 0 { 1.0 } else { a as f64 / b as f64 };
     Score {
         visible_pipes,
@@ -182,30 +226,77 @@ mod tests {
     use super::*;
 
     fn pipe(start: [f64; 3], end: [f64; 3], radius: f64) -> Pipe {
-        Pipe { id: 0, start, end, radius, nominal: None, inliers: 100, rms_mm: 1.0, bim_type: None }
+        Pipe {
+            id: 0,
+            start,
+            end,
+            radius,
+            nominal: None,
+            inliers: 100,
+            rms_mm: 1.0,
+            bim_type: None,
+        }
     }
 
     #[test]
     fn matching_rule_thresholds() {
-        let t = TruePipe { start: [0.0, 0.0, 0.0], end: [4.0, 0.0, 0.0], radius: 0.05 };
-        assert!(pipe_matches(&pipe([0.5, 0.0, 0.0], [3.0, 0.01, 0.0], 0.052), &t));
+        let t = TruePipe {
+            start: [0.0, 0.0, 0.0],
+            end: [4.0, 0.0, 0.0],
+            radius: 0.05,
+        };
+        assert!(pipe_matches(
+            &pipe([0.5, 0.0, 0.0], [3.0, 0.01, 0.0], 0.052),
+            &t
+        ));
         // End point 30 mm off the axis (> max(25 mm, 20 mm)).
-        assert!(!pipe_matches(&pipe([0.5, 0.03, 0.0], [3.0, 0.0, 0.0], 0.05), &t));
+        assert!(!pipe_matches(
+            &pipe([0.5, 0.03, 0.0], [3.0, 0.0, 0.0], 0.05),
+            &t
+        ));
         // Radius off by 8 mm (> max(7.5 mm, 5 mm)).
-        assert!(!pipe_matches(&pipe([0.5, 0.0, 0.0], [3.0, 0.0, 0.0], 0.058), &t));
+        assert!(!pipe_matches(
+            &pipe([0.5, 0.0, 0.0], [3.0, 0.0, 0.0], 0.058),
+            &t
+        ));
         // Axis 6° off.
         let a = 6f64.to_radians();
-        assert!(!pipe_matches(&pipe([0.0, 0.0, 0.0], [0.19 * a.cos(), 0.19 * a.sin(), 0.0], 0.05), &t));
+        assert!(!pipe_matches(
+            &pipe([0.0, 0.0, 0.0], [0.19 * a.cos(), 0.19 * a.sin(), 0.0], 0.05),
+            &t
+        ));
         // Mostly beyond the true end.
-        assert!(!pipe_matches(&pipe([3.5, 0.0, 0.0], [6.0, 0.0, 0.0], 0.05), &t));
+        assert!(!pipe_matches(
+            &pipe([3.5, 0.0, 0.0], [6.0, 0.0, 0.0], 0.05),
+            &t
+        ));
         // Reversed direction is the same pipe.
-        assert!(pipe_matches(&pipe([3.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.05), &t));
+        assert!(pipe_matches(
+            &pipe([3.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.05),
+            &t
+        ));
     }
 
     #[test]
     fn elbow_rule_thresholds() {
-        let t = TrueElbow { pipes: [0, 1], corner: [1.0, 1.0, 1.0], angle_deg: 90.0, radius: 0.05, bend_radius: 0.15, center: [0.0; 3], u: [1.0, 0.0, 0.0], v: [0.0, 1.0, 0.0] };
-        let e = |c: [f64; 3], a: f64| Elbow { id: 0, pipes: [0, 1], corner: c, angle_deg: a, radius: 0.05, bend_radius: None };
+        let t = TrueElbow {
+            pipes: [0, 1],
+            corner: [1.0, 1.0, 1.0],
+            angle_deg: 90.0,
+            radius: 0.05,
+            bend_radius: 0.15,
+            center: [0.0; 3],
+            u: [1.0, 0.0, 0.0],
+            v: [0.0, 1.0, 0.0],
+        };
+        let e = |c: [f64; 3], a: f64| Elbow {
+            id: 0,
+            pipes: [0, 1],
+            corner: c,
+            angle_deg: a,
+            radius: 0.05,
+            bend_radius: None,
+        };
         assert!(elbow_matches(&e([1.04, 1.0, 1.0], 84.0), &t));
         assert!(!elbow_matches(&e([1.06, 1.0, 1.0], 90.0), &t));
         assert!(!elbow_matches(&e([1.0, 1.0, 1.0], 135.0), &t));

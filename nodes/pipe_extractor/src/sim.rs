@@ -129,7 +129,14 @@ impl TruePipe {
         let s = Point3::from(self.start);
         let d = Point3::from(self.end) - s;
         let len = d.norm();
-        (Cylinder { point: s, axis: Unit::new_normalize(d), radius: self.radius }, len)
+        (
+            Cylinder {
+                point: s,
+                axis: Unit::new_normalize(d),
+                radius: self.radius,
+            },
+            len,
+        )
     }
 }
 
@@ -204,9 +211,15 @@ impl TrueElbow {
 impl Obstacle {
     fn shape(&self) -> (Isometry3<f32>, Cuboid) {
         let c = self.center;
-        let iso = Isometry3::new(Vector3::new(c[0] as f32, c[1] as f32, c[2] as f32), Vector3::z() * self.yaw as f32);
+        let iso = Isometry3::new(
+            Vector3::new(c[0] as f32, c[1] as f32, c[2] as f32),
+            Vector3::z() * self.yaw as f32,
+        );
         let h = self.half_extents;
-        (iso, Cuboid::new(Vector3::new(h[0] as f32, h[1] as f32, h[2] as f32)))
+        (
+            iso,
+            Cuboid::new(Vector3::new(h[0] as f32, h[1] as f32, h[2] as f32)),
+        )
     }
 }
 
@@ -237,7 +250,11 @@ impl Scene {
         ends.push(*pts.last().unwrap());
         let first = self.pipes.len();
         for (s, e) in starts.iter().zip(&ends) {
-            self.pipes.push(TruePipe { start: s.coords.into(), end: e.coords.into(), radius });
+            self.pipes.push(TruePipe {
+                start: s.coords.into(),
+                end: e.coords.into(),
+                radius,
+            });
         }
         for (k, (corner, angle, center, u, v)) in elbow_geo.into_iter().enumerate() {
             self.elbows.push(TrueElbow {
@@ -264,14 +281,28 @@ impl Scene {
     pub fn add_box(&mut self, kind: &str, min: [f64; 3], max: [f64; 3]) {
         self.obstacles.push(Obstacle {
             kind: kind.into(),
-            center: [(min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0, (min[2] + max[2]) / 2.0],
-            half_extents: [(max[0] - min[0]) / 2.0, (max[1] - min[1]) / 2.0, (max[2] - min[2]) / 2.0],
+            center: [
+                (min[0] + max[0]) / 2.0,
+                (min[1] + max[1]) / 2.0,
+                (min[2] + max[2]) / 2.0,
+            ],
+            half_extents: [
+                (max[0] - min[0]) / 2.0,
+                (max[1] - min[1]) / 2.0,
+                (max[2] - min[2]) / 2.0,
+            ],
             yaw: 0.0,
         });
     }
 
     /// First hit along a unit-direction ray within `max_range`.
-    pub fn cast(&self, o: &Point3<f64>, dir: &Vector3<f64>, max_range: f64, boxes: &[(Isometry3<f32>, Cuboid)]) -> Option<(f64, Hit)> {
+    pub fn cast(
+        &self,
+        o: &Point3<f64>,
+        dir: &Vector3<f64>,
+        max_range: f64,
+        boxes: &[(Isometry3<f32>, Cuboid)],
+    ) -> Option<(f64, Hit)> {
         let mut best: Option<(f64, Hit)> = None;
         let consider = |best: &mut Option<(f64, Hit)>, t: f64, h: Hit| {
             if t < max_range && best.is_none_or(|b| t < b.0) {
@@ -288,7 +319,10 @@ impl Scene {
                 consider(&mut best, t, Hit::Elbow(i));
             }
         }
-        let ray = Ray::new(Point3::new(o.x as f32, o.y as f32, o.z as f32), Vector3::new(dir.x as f32, dir.y as f32, dir.z as f32));
+        let ray = Ray::new(
+            Point3::new(o.x as f32, o.y as f32, o.z as f32),
+            Vector3::new(dir.x as f32, dir.y as f32, dir.z as f32),
+        );
         let limit = best.map_or(max_range, |b| b.0) as f32;
         for (i, (iso, cub)) in boxes.iter().enumerate() {
             if let Some(t) = cub.cast_ray(iso, &ray, limit, true) {
@@ -311,7 +345,8 @@ impl Scene {
                 .into_par_iter()
                 .map(|ie| {
                     let el = s.min_elevation + ie as f64 * s.angular_step;
-                    let mut rng = ChaCha8Rng::seed_from_u64(s.seed ^ ((si as u64) << 40) ^ ie as u64);
+                    let mut rng =
+                        ChaCha8Rng::seed_from_u64(s.seed ^ ((si as u64) << 40) ^ ie as u64);
                     let noise = Normal::new(0.0, s.sigma.max(0.0)).expect("sigma is finite");
                     // Fewer azimuth steps near the poles keep the density even.
                     let n_row = ((n_az as f64 * el.cos()).ceil() as usize).max(1);
@@ -369,15 +404,41 @@ impl Scene {
             s.add_pipe([-5.5, y, 3.0], [5.5, y, 3.0], *r);
         }
         // Risers with 90° elbows: floor-level run -> up -> along y near the ceiling.
-        s.add_route(&[[-5.0, 2.5, 0.5], [-3.5, 2.5, 0.5], [-3.5, 2.5, 2.5], [-3.5, 3.8, 2.5]], 0.05715, 0.05715 * 3.0);
-        s.add_route(&[[4.0, -3.8, 0.6], [4.0, -3.8, 2.2], [5.8, -3.8, 2.2]], 0.08415, 0.08415 * 3.0);
+        s.add_route(
+            &[
+                [-5.0, 2.5, 0.5],
+                [-3.5, 2.5, 0.5],
+                [-3.5, 2.5, 2.5],
+                [-3.5, 3.8, 2.5],
+            ],
+            0.05715,
+            0.05715 * 3.0,
+        );
+        s.add_route(
+            &[[4.0, -3.8, 0.6], [4.0, -3.8, 2.2], [5.8, -3.8, 2.2]],
+            0.08415,
+            0.08415 * 3.0,
+        );
         // 45° offset run on the floor.
-        s.add_route(&[[-5.0, -3.5, 0.4], [-3.0, -3.5, 0.4], [-2.0, -2.5, 0.4], [0.5, -2.5, 0.4]], 0.04445, 0.04445 * 3.0);
+        s.add_route(
+            &[
+                [-5.0, -3.5, 0.4],
+                [-3.0, -3.5, 0.4],
+                [-2.0, -2.5, 0.4],
+                [0.5, -2.5, 0.4],
+            ],
+            0.04445,
+            0.04445 * 3.0,
+        );
         // A large header low on the wall and a small vertical drain.
         s.add_pipe([-5.8, 3.9, 1.2], [1.5, 3.9, 1.2], 0.1778); // DN350
         s.add_pipe([0.5, 3.0, 0.05], [0.5, 3.0, 2.8], 0.0167); // DN25
-        // A second 90° elbow pair in the rack plane: turns down from the header line.
-        s.add_route(&[[3.0, 2.8, 3.6], [5.2, 2.8, 3.6], [5.2, 2.8, 0.6]], 0.03015, 0.03015 * 3.0);
+                                                               // A second 90° elbow pair in the rack plane: turns down from the header line.
+        s.add_route(
+            &[[3.0, 2.8, 3.6], [5.2, 2.8, 3.6], [5.2, 2.8, 0.6]],
+            0.03015,
+            0.03015 * 3.0,
+        );
         s
     }
 
@@ -406,7 +467,9 @@ mod tests {
         s.add_pipe([2.0, -1.0, 0.0], [2.0, 1.0, 0.0], 0.1);
         s.add_box("wall", [1.0, -2.0, -2.0], [1.2, 2.0, 2.0]);
         let boxes: Vec<_> = s.obstacles.iter().map(Obstacle::shape).collect();
-        let (t, h) = s.cast(&Point3::origin(), &Vector3::x(), 10.0, &boxes).unwrap();
+        let (t, h) = s
+            .cast(&Point3::origin(), &Vector3::x(), 10.0, &boxes)
+            .unwrap();
         assert_eq!(h, Hit::Obstacle(0));
         assert!((t - 1.0).abs() < 1e-5);
     }
@@ -414,7 +477,11 @@ mod tests {
     #[test]
     fn elbow_surface_is_where_the_torus_is() {
         let mut s = Scene::default();
-        s.add_route(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]], 0.05, 0.15);
+        s.add_route(
+            &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]],
+            0.05,
+            0.15,
+        );
         assert_eq!(s.pipes.len(), 2);
         assert_eq!(s.elbows.len(), 1);
         let e = &s.elbows[0];
@@ -424,7 +491,9 @@ mod tests {
         assert!((c - Point3::new(0.85, 0.15, 0.0)).norm() < 1e-9);
         // A ray from above the arc midpoint hits its top at z = +0.05.
         let mid = c + (Vector3::new(1.0, -1.0, 0.0).normalize()) * 0.15;
-        let (t, h) = s.cast(&(mid + Vector3::z() * 2.0), &(-Vector3::z()), 10.0, &[]).unwrap();
+        let (t, h) = s
+            .cast(&(mid + Vector3::z() * 2.0), &(-Vector3::z()), 10.0, &[])
+            .unwrap();
         assert_eq!(h, Hit::Elbow(0));
         assert!((t - 1.95).abs() < 1e-5, "{t}");
         // Pipes end at the tangent points.
@@ -434,7 +503,11 @@ mod tests {
     #[test]
     fn a_45_degree_elbow_reports_45() {
         let mut s = Scene::default();
-        s.add_route(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 1.0, 0.0]], 0.05, 0.15);
+        s.add_route(
+            &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 1.0, 0.0]],
+            0.05,
+            0.15,
+        );
         assert!((s.elbows[0].angle_deg - 45.0).abs() < 1e-9);
     }
 }

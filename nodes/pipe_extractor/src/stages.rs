@@ -6,7 +6,9 @@ use crate::error::{PipeError, Result};
 use crate::geometry::{pipe_from_fit, GeometryParams};
 use crate::model::Pipe;
 use bimscan_bim::rules::Catalogue;
-use bimscan_maps::cloud::filters::{crop_box, radius_outliers, statistical_outliers, StatisticalParams};
+use bimscan_maps::cloud::filters::{
+    crop_box, radius_outliers, statistical_outliers, StatisticalParams,
+};
 use bimscan_maps::cloud::normals::{estimate_normals, NormalParams};
 use bimscan_maps::cloud::region_growing::{region_growing, RegionGrowingParams, UNSEGMENTED};
 use bimscan_maps::cloud::voxel::{voxel_downsample, VoxelParams};
@@ -85,7 +87,17 @@ pub struct SegmentationParams {
 
 impl Default for SegmentationParams {
     fn default() -> Self {
-        Self { k: 16, theta_th: 8.0, curvature_th: 0.08, residual_th: None, min_size: 60, min_curvature: 0.0, max_curvature: 1.0, max_cylinders_per_segment: 12, planar_fraction: 0.9 }
+        Self {
+            k: 16,
+            theta_th: 8.0,
+            curvature_th: 0.08,
+            residual_th: None,
+            min_size: 60,
+            min_curvature: 0.0,
+            max_curvature: 1.0,
+            max_cylinders_per_segment: 12,
+            planar_fraction: 0.9,
+        }
     }
 }
 
@@ -150,33 +162,65 @@ fn cloud_err(e: impl std::fmt::Display) -> PipeError {
 pub fn check_stages(s: &TileStages) -> Result<()> {
     check_params(&s.ransac).map_err(|e| PipeError::param("cylinders", "", &e))?;
     if let Some(n) = &s.normals {
-        n.validate().map_err(|e| PipeError::param("normals", "", &e.to_string()))?;
+        n.validate()
+            .map_err(|e| PipeError::param("normals", "", &e.to_string()))?;
     }
     if let Some(seg) = &s.segmentation {
         if !(seg.min_curvature <= seg.max_curvature) {
-            return Err(PipeError::param("segmentation.min_curvature", seg.min_curvature, "must not exceed max_curvature"));
+            return Err(PipeError::param(
+                "segmentation.min_curvature",
+                seg.min_curvature,
+                "must not exceed max_curvature",
+            ));
         }
-        rg_params(seg).validate().map_err(|e| PipeError::param("segmentation", "", &e.to_string()))?;
+        rg_params(seg)
+            .validate()
+            .map_err(|e| PipeError::param("segmentation", "", &e.to_string()))?;
     }
     if let Some(l) = &s.lod {
         if l.size.is_none() && l.point_count.is_none() {
-            return Err(PipeError::param("lod", "{}", "give size and/or point_count"));
+            return Err(PipeError::param(
+                "lod",
+                "{}",
+                "give size and/or point_count",
+            ));
         }
     }
     let g = &s.geometry;
-    for (name, v) in [("snap_abs", g.snap_abs), ("snap_rel", g.snap_rel), ("min_length", g.min_length), ("end_trim", g.end_trim)] {
+    for (name, v) in [
+        ("snap_abs", g.snap_abs),
+        ("snap_rel", g.snap_rel),
+        ("min_length", g.min_length),
+        ("end_trim", g.end_trim),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(PipeError::param(&format!("scan_to_geometry.{name}"), v, "must be a non-negative number"));
+            return Err(PipeError::param(
+                &format!("scan_to_geometry.{name}"),
+                v,
+                "must be a non-negative number",
+            ));
         }
     }
     if g.end_trim >= 0.5 {
-        return Err(PipeError::param("scan_to_geometry.end_trim", g.end_trim, "must be below 0.5"));
+        return Err(PipeError::param(
+            "scan_to_geometry.end_trim",
+            g.end_trim,
+            "must be below 0.5",
+        ));
     }
     Ok(())
 }
 
 fn rg_params(s: &SegmentationParams) -> RegionGrowingParams {
-    RegionGrowingParams { k: s.k, theta_th_deg: s.theta_th, curvature_th: s.curvature_th, residual_th: s.residual_th, smooth_mode: true, min_size: s.min_size, max_size: usize::MAX }
+    RegionGrowingParams {
+        k: s.k,
+        theta_th_deg: s.theta_th,
+        curvature_th: s.curvature_th,
+        residual_th: s.residual_th,
+        smooth_mode: true,
+        min_size: s.min_size,
+        max_size: usize::MAX,
+    }
 }
 
 fn apply_filters(cloud: &mut PointCloud, f: &FilterParams) -> Result<usize> {
@@ -195,7 +239,8 @@ fn apply_filters(cloud: &mut PointCloud, f: &FilterParams) -> Result<usize> {
                 keep.iter_mut().zip(&m.keep).for_each(|(k, m)| *k &= *m);
             }
             if let Some(rp) = &f.radius {
-                let m = radius_outliers(&cloud.points, &index, rp.distance, rp.min_count).map_err(cloud_err)?;
+                let m = radius_outliers(&cloud.points, &index, rp.distance, rp.min_count)
+                    .map_err(cloud_err)?;
                 keep.iter_mut().zip(&m.keep).for_each(|(k, m)| *k &= *m);
             }
             cloud.retain_mask(&keep).map_err(cloud_err)?;
@@ -208,7 +253,10 @@ fn apply_filters(cloud: &mut PointCloud, f: &FilterParams) -> Result<usize> {
 fn is_planar(points: &[Point3<f32>], idx: &[u32], tol: f64, fraction: f64) -> bool {
     match bimscan_maps::cloud::plane::fit_plane_subset(points, idx.to_vec()) {
         Ok(fit) => {
-            let near = idx.iter().filter(|&&i| fit.plane.signed_distance(&points[i as usize]).abs() <= tol).count();
+            let near = idx
+                .iter()
+                .filter(|&&i| fit.plane.signed_distance(&points[i as usize]).abs() <= tol)
+                .count();
             near as f64 >= fraction * idx.len() as f64
         }
         Err(_) => false,
@@ -226,8 +274,18 @@ fn median(mut v: Vec<f32>) -> f32 {
 /// Runs LoD, filtering, normals, segmentation and RANSAC on one tile's cloud.
 /// `given_normals` / `given_segments` replace the normals / segmentation stages when a run
 /// starts from a segmented cloud. `key` seeds the RANSAC (tile id).
-pub fn process_tile(mut cloud: PointCloud, given_normals: Option<Vec<Vector3<f32>>>, given_segments: Option<Vec<i32>>, s: &TileStages, catalogue: Option<&Catalogue>, key: u64) -> Result<TileResult> {
-    let mut stats = TileStats { input: cloud.len(), ..Default::default() };
+pub fn process_tile(
+    mut cloud: PointCloud,
+    given_normals: Option<Vec<Vector3<f32>>>,
+    given_segments: Option<Vec<i32>>,
+    s: &TileStages,
+    catalogue: Option<&Catalogue>,
+    key: u64,
+) -> Result<TileResult> {
+    let mut stats = TileStats {
+        input: cloud.len(),
+        ..Default::default()
+    };
     let restarted = given_normals.is_some();
     if !restarted {
         if let Some(l) = &s.lod {
@@ -245,15 +303,34 @@ pub fn process_tile(mut cloud: PointCloud, given_normals: Option<Vec<Vector3<f32
     let n = cloud.len();
     use crate::config::Component;
     if s.stop_after.is_some_and(|t| t < Component::Normals) {
-        return Ok(TileResult { points: cloud.points, normals: vec![Vector3::repeat(f32::NAN); n], cylinder: vec![-1; n], stats, ..Default::default() });
+        return Ok(TileResult {
+            points: cloud.points,
+            normals: vec![Vector3::repeat(f32::NAN); n],
+            cylinder: vec![-1; n],
+            stats,
+            ..Default::default()
+        });
     }
     if s.stop_after == Some(Component::Normals) {
         let index = KnnIndex::build(&cloud.points).map_err(cloud_err)?;
-        let nr = estimate_normals(&cloud.points, &index, &s.normals.unwrap_or_default()).map_err(cloud_err)?;
-        return Ok(TileResult { points: cloud.points, normals: nr.normals, cylinder: vec![-1; n], stats, ..Default::default() });
+        let nr = estimate_normals(&cloud.points, &index, &s.normals.unwrap_or_default())
+            .map_err(cloud_err)?;
+        return Ok(TileResult {
+            points: cloud.points,
+            normals: nr.normals,
+            cylinder: vec![-1; n],
+            stats,
+            ..Default::default()
+        });
     }
     if n < s.ransac.min_inliers {
-        return Ok(TileResult { points: cloud.points, normals: vec![Vector3::repeat(f32::NAN); n], cylinder: vec![-1; n], stats, ..Default::default() });
+        return Ok(TileResult {
+            points: cloud.points,
+            normals: vec![Vector3::repeat(f32::NAN); n],
+            cylinder: vec![-1; n],
+            stats,
+            ..Default::default()
+        });
     }
     let (normals, curvature, segments) = match (given_normals, given_segments) {
         (Some(nr), Some(sg)) => {
@@ -271,7 +348,8 @@ pub fn process_tile(mut cloud: PointCloud, given_normals: Option<Vec<Vector3<f32
             let np = s.normals.unwrap_or_default();
             let nr = estimate_normals(&cloud.points, &index, &np).map_err(cloud_err)?;
             let seg_params = s.segmentation.clone().unwrap_or_default();
-            let seg = region_growing(&cloud.points, &nr, &index, &rg_params(&seg_params)).map_err(cloud_err)?;
+            let seg = region_growing(&cloud.points, &nr, &index, &rg_params(&seg_params))
+                .map_err(cloud_err)?;
             (nr.normals, Some(nr.curvature), seg.segments)
         }
     };
@@ -288,7 +366,11 @@ pub fn process_tile(mut cloud: PointCloud, given_normals: Option<Vec<Vector3<f32
         .par_iter()
         .enumerate()
         .filter_map(|(si, seg)| {
-            let idx: Vec<u32> = seg.iter().copied().filter(|&i| nrm64[i as usize].iter().all(|c| c.is_finite())).collect();
+            let idx: Vec<u32> = seg
+                .iter()
+                .copied()
+                .filter(|&i| nrm64[i as usize].iter().all(|c| c.is_finite()))
+                .collect();
             if idx.len() < s.ransac.min_inliers {
                 return None;
             }
@@ -298,12 +380,25 @@ pub fn process_tile(mut cloud: PointCloud, given_normals: Option<Vec<Vector3<f32
                     return None;
                 }
             }
-            if seg_params.planar_fraction < 1.0 && is_planar(&cloud.points, &idx, s.ransac.tolerance, seg_params.planar_fraction) {
+            if seg_params.planar_fraction < 1.0
+                && is_planar(
+                    &cloud.points,
+                    &idx,
+                    s.ransac.tolerance,
+                    seg_params.planar_fraction,
+                )
+            {
                 return None;
             }
             let sp: Vec<Point3<f64>> = idx.iter().map(|&i| pts64[i as usize]).collect();
             let sn: Vec<Vector3<f64>> = idx.iter().map(|&i| nrm64[i as usize]).collect();
-            let f = extract_cylinders(&sp, &sn, &s.ransac, key.wrapping_mul(1_000_003) ^ si as u64, seg_params.max_cylinders_per_segment);
+            let f = extract_cylinders(
+                &sp,
+                &sn,
+                &s.ransac,
+                key.wrapping_mul(1_000_003) ^ si as u64,
+                seg_params.max_cylinders_per_segment,
+            );
             Some((si, f, idx))
         })
         .collect();
@@ -325,9 +420,21 @@ pub fn process_tile(mut cloud: PointCloud, given_normals: Option<Vec<Vector3<f32
             pipes.push(pipe);
         }
         if taken.iter().any(|t| *t) {
-            leftovers.extend(idx.iter().zip(&taken).filter(|(_, t)| !**t).map(|(i, _)| pts64[*i as usize]));
+            leftovers.extend(
+                idx.iter()
+                    .zip(&taken)
+                    .filter(|(_, t)| !**t)
+                    .map(|(i, _)| pts64[*i as usize]),
+            );
         }
     }
     stats.cylinders = pipes.iter().filter(|p| p.is_some()).count();
-    Ok(TileResult { points: cloud.points, normals, cylinder, pipes, leftovers, stats })
+    Ok(TileResult {
+        points: cloud.points,
+        normals,
+        cylinder,
+        pipes,
+        leftovers,
+        stats,
+    })
 }

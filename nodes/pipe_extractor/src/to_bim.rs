@@ -37,14 +37,23 @@ pub fn pipe_params(p: &Pipe) -> Params {
     let d = p.direction();
     let vertical = d.z.abs() >= 10f64.to_radians().cos();
     let horizontal = d.z.abs() <= 10f64.to_radians().sin();
-    let orientation = if vertical { "vertical" } else if horizontal { "horizontal" } else { "inclined" };
+    let orientation = if vertical {
+        "vertical"
+    } else if horizontal {
+        "horizontal"
+    } else {
+        "inclined"
+    };
     let n = |x: f64| ParamValue::Number(x);
     [
         ("kind", ParamValue::Text("pipe".into())),
         ("radius", n(p.radius)),
         ("diameter", n(2.0 * p.radius)),
         ("length", n(p.length())),
-        ("nominal", ParamValue::Text(p.nominal.clone().unwrap_or_default())),
+        (
+            "nominal",
+            ParamValue::Text(p.nominal.clone().unwrap_or_default()),
+        ),
         ("orientation", ParamValue::Text(orientation.into())),
         ("z_min", n(p.start[2].min(p.end[2]))),
         ("z_max", n(p.start[2].max(p.end[2]))),
@@ -59,10 +68,16 @@ pub fn pipe_params(p: &Pipe) -> Params {
 /// The rule parameters of an elbow.
 pub fn elbow_params(e: &Elbow) -> Params {
     let n = |x: f64| ParamValue::Number(x);
-    let mut m: Params = [("kind", ParamValue::Text("elbow".into())), ("radius", n(e.radius)), ("diameter", n(2.0 * e.radius)), ("angle_deg", n(e.angle_deg)), ("z", n(e.corner[2]))]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
+    let mut m: Params = [
+        ("kind", ParamValue::Text("elbow".into())),
+        ("radius", n(e.radius)),
+        ("diameter", n(2.0 * e.radius)),
+        ("angle_deg", n(e.angle_deg)),
+        ("z", n(e.corner[2])),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
     if let Some(b) = e.bend_radius {
         m.insert("bend_radius".into(), n(b));
     }
@@ -101,7 +116,9 @@ fn obj(kind: &str, id: u32, r: &bimscan_bim::rules::Rule) -> BimObject {
     }
 }
 
-fn props(rule_props: &std::collections::BTreeMap<String, ParamValue>) -> Vec<(String, PropertyValue)> {
+fn props(
+    rule_props: &std::collections::BTreeMap<String, ParamValue>,
+) -> Vec<(String, PropertyValue)> {
     rule_props
         .iter()
         .map(|(k, v)| {
@@ -116,22 +133,44 @@ fn props(rule_props: &std::collections::BTreeMap<String, ParamValue>) -> Vec<(St
 }
 
 /// Writes the mapped network as IFC4 STEP text.
-pub fn network_ifc(net: &PipeNetwork, objects: &[BimObject], catalogue: Option<&Catalogue>, project: ProjectInfo, file_name: &str, p: &BimParams) -> Result<String> {
+pub fn network_ifc(
+    net: &PipeNetwork,
+    objects: &[BimObject],
+    catalogue: Option<&Catalogue>,
+    project: ProjectInfo,
+    file_name: &str,
+    p: &BimParams,
+) -> Result<String> {
     let wall = |radius: f64, nominal: Option<&str>| -> f64 {
-        nominal.and_then(|n| catalogue.and_then(|c| c.by_name(n))).and_then(|s| s.wall_mm).map(|w| w / 1000.0).unwrap_or(p.wall_fraction * radius)
+        nominal
+            .and_then(|n| catalogue.and_then(|c| c.by_name(n)))
+            .and_then(|s| s.wall_mm)
+            .map(|w| w / 1000.0)
+            .unwrap_or(p.wall_fraction * radius)
     };
     let mut segments = Vec::new();
     for o in objects.iter().filter(|o| o.kind == "pipe") {
-        let Some(pipe) = net.pipes.iter().find(|x| x.id == o.id) else { continue };
+        let Some(pipe) = net.pipes.iter().find(|x| x.id == o.id) else {
+            continue;
+        };
         let evidence = PropertySet {
             name: "Pset_BimscanScanEvidence".into(),
             properties: vec![
-                ("Inliers".into(), PropertyValue::Integer(pipe.inliers as i64)),
+                (
+                    "Inliers".into(),
+                    PropertyValue::Integer(pipe.inliers as i64),
+                ),
                 ("RmsResidualMm".into(), PropertyValue::Real(pipe.rms_mm)),
                 ("MappingRule".into(), PropertyValue::Label(o.rule.clone())),
             ],
         };
-        let mut dims = vec![("OuterDiameter".into(), PropertyValue::Length(2.0 * pipe.radius)), ("Length".into(), PropertyValue::Length(pipe.length()))];
+        let mut dims = vec![
+            (
+                "OuterDiameter".into(),
+                PropertyValue::Length(2.0 * pipe.radius),
+            ),
+            ("Length".into(), PropertyValue::Length(pipe.length())),
+        ];
         if let Some(n) = &pipe.nominal {
             dims.push(("NominalSize".into(), PropertyValue::Label(n.clone())));
         }
@@ -144,21 +183,59 @@ pub fn network_ifc(net: &PipeNetwork, objects: &[BimObject], catalogue: Option<&
             end: pipe.end,
             outer_radius: pipe.radius,
             wall_thickness: wall(pipe.radius, pipe.nominal.as_deref()),
-            property_sets: vec![PropertySet { name: o.property_set.clone(), properties: dims }, evidence],
+            property_sets: vec![
+                PropertySet {
+                    name: o.property_set.clone(),
+                    properties: dims,
+                },
+                evidence,
+            ],
         });
     }
     let mut elbows = Vec::new();
     for o in objects.iter().filter(|o| o.kind == "elbow") {
-        let Some(e) = net.elbows.iter().find(|x| x.id == o.id) else { continue };
-        let (Some(a), Some(b)) = (net.pipes.iter().find(|p| p.id == e.pipes[0]), net.pipes.iter().find(|p| p.id == e.pipes[1])) else { continue };
+        let Some(e) = net.elbows.iter().find(|x| x.id == o.id) else {
+            continue;
+        };
+        let (Some(a), Some(b)) = (
+            net.pipes.iter().find(|p| p.id == e.pipes[0]),
+            net.pipes.iter().find(|p| p.id == e.pipes[1]),
+        ) else {
+            continue;
+        };
         let corner = Point3::from(e.corner);
-        let far = |p: &Pipe| if (p.start_point() - corner).norm() > (p.end_point() - corner).norm() { p.start_point() } else { p.end_point() };
+        let far = |p: &Pipe| {
+            if (p.start_point() - corner).norm() > (p.end_point() - corner).norm() {
+                p.start_point()
+            } else {
+                p.end_point()
+            }
+        };
         let d_in = (corner - far(a)).normalize();
         let d_out = (far(b) - corner).normalize();
-        let bend = e.bend_radius.unwrap_or(p.default_bend_diameters * 2.0 * e.radius).max(e.radius * 1.01);
-        let Some((centre, u, _, _)) = bend_frame(&corner, &d_in, &d_out, bend) else { continue };
+        let bend = e
+            .bend_radius
+            .unwrap_or(p.default_bend_diameters * 2.0 * e.radius)
+            .max(e.radius * 1.01);
+        let Some((centre, u, _, _)) = bend_frame(&corner, &d_in, &d_out, bend) else {
+            continue;
+        };
         let start = centre + u * bend;
-        let mut dims = vec![("OuterDiameter".into(), PropertyValue::Length(2.0 * e.radius)), ("Angle".into(), PropertyValue::Angle(e.angle_deg.to_radians())), ("BendRadius".into(), PropertyValue::Length(bend)), ("BendRadiusMeasured".into(), PropertyValue::Boolean(e.bend_radius.is_some()))];
+        let mut dims = vec![
+            (
+                "OuterDiameter".into(),
+                PropertyValue::Length(2.0 * e.radius),
+            ),
+            (
+                "Angle".into(),
+                PropertyValue::Angle(e.angle_deg.to_radians()),
+            ),
+            ("BendRadius".into(), PropertyValue::Length(bend)),
+            (
+                "BendRadiusMeasured".into(),
+                PropertyValue::Boolean(e.bend_radius.is_some()),
+            ),
+        ];
         dims.extend(props(&o.properties));
         elbows.push(ElbowObject {
             name: format!("Elbow {}", e.id),
@@ -170,7 +247,10 @@ pub fn network_ifc(net: &PipeNetwork, objects: &[BimObject], catalogue: Option<&
             bend_radius: bend,
             outer_radius: e.radius,
             wall_thickness: wall(e.radius, a.nominal.as_deref()),
-            property_sets: vec![PropertySet { name: o.property_set.clone(), properties: dims }],
+            property_sets: vec![PropertySet {
+                name: o.property_set.clone(),
+                properties: dims,
+            }],
         });
     }
     pipes_ifc(project, file_name, &segments, &elbows).map_err(|e| PipeError::Ifc(e.to_string()))

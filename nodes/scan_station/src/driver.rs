@@ -9,7 +9,9 @@ use std::time::Instant;
 use bimscan_maps::cloud::PointCloud;
 
 use crate::simulator::{simulate_scan, NoiseModel, ScanProgress, Scene, SimulationError};
-use crate::workflow::{DriverStatus, Progress, ScanError, ScanPhase, ScannerDriver, StationRequest};
+use crate::workflow::{
+    DriverStatus, Progress, ScanError, ScanPhase, ScannerDriver, StationRequest,
+};
 
 /// Share of the paced duration spent levelling before the laser starts.
 const LEVELLING_SHARE: f64 = 0.05;
@@ -39,11 +41,20 @@ impl SimulatedFaro {
     /// A scanner over `scene`. `time_scale` paces the scan: 1.0 takes as long as the real
     /// S70 would (minutes), 0.0 returns as soon as the ray casting is done.
     pub fn new(scene: Arc<Scene>, noise: NoiseModel, seed: u64, time_scale: f64) -> Self {
-        Self { scene, noise, seed, time_scale: time_scale.max(0.0), running: None }
+        Self {
+            scene,
+            noise,
+            seed,
+            time_scale: time_scale.max(0.0),
+            running: None,
+        }
     }
 
     fn driver_error(&self, message: impl Into<String>) -> ScanError {
-        ScanError::Driver { driver: self.name().to_string(), message: message.into() }
+        ScanError::Driver {
+            driver: self.name().to_string(),
+            message: message.into(),
+        }
     }
 }
 
@@ -61,7 +72,11 @@ impl ScannerDriver for SimulatedFaro {
         let scene = Arc::clone(&self.scene);
         let (pose, settings, noise) = (request.scanner_pose, request.settings.clone(), self.noise);
         // Each station gets its own noise stream.
-        let seed = self.seed ^ request.station_id.bytes().fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(b.into()));
+        let seed = self.seed
+            ^ request
+                .station_id
+                .bytes()
+                .fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(b.into()));
         let worker_progress = Arc::clone(&progress);
         let worker = std::thread::Builder::new()
             .name(format!("scan-{}", request.station_id))
@@ -97,8 +112,13 @@ impl ScannerDriver for SimulatedFaro {
                 }
             }
         }
-        let computed = run.progress.columns_done.load(Ordering::Relaxed) as f64 / run.columns.max(1) as f64;
-        let paced = if run.paced_s > 0.0 { run.started.elapsed().as_secs_f64() / run.paced_s } else { 1.0 };
+        let computed =
+            run.progress.columns_done.load(Ordering::Relaxed) as f64 / run.columns.max(1) as f64;
+        let paced = if run.paced_s > 0.0 {
+            run.started.elapsed().as_secs_f64() / run.paced_s
+        } else {
+            1.0
+        };
         // The scan is as far as the slower of the ray caster and the scanner's clock.
         let fraction = computed.min(paced).clamp(0.0, 1.0);
         if run.result.is_some() && paced >= 1.0 {
@@ -106,7 +126,11 @@ impl ScannerDriver for SimulatedFaro {
             self.running = None;
             return Ok(DriverStatus::Finished(cloud));
         }
-        let laser_end = if run.color { 0.75 } else { 1.0 - TRANSFER_SHARE };
+        let laser_end = if run.color {
+            0.75
+        } else {
+            1.0 - TRANSFER_SHARE
+        };
         let phase = if fraction < LEVELLING_SHARE {
             ScanPhase::Levelling
         } else if fraction < laser_end {
@@ -116,7 +140,10 @@ impl ScannerDriver for SimulatedFaro {
         } else {
             ScanPhase::Transferring
         };
-        Ok(DriverStatus::Running(Progress { phase, percent: (fraction * 98.0) as f32 }))
+        Ok(DriverStatus::Running(Progress {
+            phase,
+            percent: (fraction * 98.0) as f32,
+        }))
     }
 
     fn cancel(&mut self) {

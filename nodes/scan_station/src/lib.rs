@@ -18,11 +18,15 @@ pub use settings::{ScanSettings, SettingsError};
 pub use simulator::{simulate_scan, NoiseModel, ScanProgress, Scene, SimulationError};
 pub use store::{ScanStore, StationRecord, StoreError};
 pub use workflow::{
-    run_station, DriverStatus, Progress, ScanError, ScanPhase, ScannerDriver, StationRequest, WorkflowOptions,
+    run_station, DriverStatus, Progress, ScanError, ScanPhase, ScannerDriver, StationRequest,
+    WorkflowOptions,
 };
 
 /// Pose of the scanner origin in `map` for a robot at (`x`, `y`, `yaw`) and a scanner whose
 /// optical centre is `mount_height_m` above the floor (the S70 on the Ridgeback's mid mount).
 pub fn scanner_pose(x: f64, y: f64, yaw: f64, mount_height_m: f64) -> nalgebra::Isometry3<f64> {
-    nalgebra::Isometry3::new(nalgebra::Vector3::new(x, y, mount_height_m), nalgebra::Vector3::z() * yaw)
+    nalgebra::Isometry3::new(
+        nalgebra::Vector3::new(x, y, mount_height_m),
+        nalgebra::Vector3::z() * yaw,
+    )
 }

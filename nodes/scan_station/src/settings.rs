@@ -65,7 +65,13 @@ impl Default for ScanSettings {
 impl ScanSettings {
     /// Checks every value against what the scanner accepts.
     pub fn validate(&self) -> Result<(), SettingsError> {
-        let invalid = |name, value: String, reason| Err(SettingsError::Invalid { name, value, reason });
+        let invalid = |name, value: String, reason| {
+            Err(SettingsError::Invalid {
+                name,
+                value,
+                reason,
+            })
+        };
         if !RESOLUTION_DIVISORS.contains(&self.resolution) {
             return invalid(
                 "resolution",
@@ -94,7 +100,9 @@ impl ScanSettings {
         if !(self.range_min_m.is_finite() && self.range_min_m >= 0.0) {
             return invalid("range_min_m", self.range_min_m.to_string(), "must be >= 0");
         }
-        if !(self.range_max_m.is_finite() && self.range_max_m > self.range_min_m && self.range_max_m <= 350.0)
+        if !(self.range_max_m.is_finite()
+            && self.range_max_m > self.range_min_m
+            && self.range_max_m <= 350.0)
         {
             return invalid(
                 "range_max_m",
@@ -117,7 +125,9 @@ impl ScanSettings {
 
     /// Number of mirror positions (rows) between the elevation limits.
     pub fn rows(&self) -> usize {
-        ((self.elevation_max_deg - self.elevation_min_deg) / self.angular_step_deg()).floor() as usize + 1
+        ((self.elevation_max_deg - self.elevation_min_deg) / self.angular_step_deg()).floor()
+            as usize
+            + 1
     }
 
     /// Measurements the scanner takes (before dropping rays that hit nothing).
@@ -151,7 +161,11 @@ mod tests {
 
     #[test]
     fn defaults_are_valid_and_match_the_reference_table() {
-        let s = ScanSettings { resolution: 4, quality: 4, ..Default::default() };
+        let s = ScanSettings {
+            resolution: 4,
+            quality: 4,
+            ..Default::default()
+        };
         s.validate().unwrap();
         // hardware.md: 1/4 gives 10240 points per turn and 6.1 mm at 10 m.
         assert_eq!(s.columns(), 10_240);
@@ -160,11 +174,26 @@ mod tests {
 
     #[test]
     fn absurd_values_are_refused_by_name() {
-        let err = ScanSettings { resolution: 3, ..Default::default() }.validate().unwrap_err();
+        let err = ScanSettings {
+            resolution: 3,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
         assert!(err.to_string().contains("resolution"), "{err}");
-        let err = ScanSettings { range_max_m: f64::NAN, ..Default::default() }.validate().unwrap_err();
+        let err = ScanSettings {
+            range_max_m: f64::NAN,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
         assert!(err.to_string().contains("range_max_m"), "{err}");
-        let err = ScanSettings { elevation_min_deg: -80.0, ..Default::default() }.validate().unwrap_err();
+        let err = ScanSettings {
+            elevation_min_deg: -80.0,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
         assert!(err.to_string().contains("elevation"), "{err}");
     }
 }

@@ -84,7 +84,12 @@ impl Scene {
 
     /// First hit of a ray from `origin` along unit `dir` within `max_range`: distance and
     /// the surface normal at the hit.
-    pub fn cast(&self, origin: &Point3<f64>, dir: &Vector3<f64>, max_range: f64) -> Option<(f64, Vector3<f64>)> {
+    pub fn cast(
+        &self,
+        origin: &Point3<f64>,
+        dir: &Vector3<f64>,
+        max_range: f64,
+    ) -> Option<(f64, Vector3<f64>)> {
         let ray = Ray::new(origin.cast::<f32>(), dir.cast::<f32>());
         self.mesh
             .cast_local_ray_and_get_normal(&ray, max_range as f32, false)
@@ -103,7 +108,10 @@ pub struct NoiseModel {
 
 impl Default for NoiseModel {
     fn default() -> Self {
-        Self { sigma_m: 0.001, sigma_per_m: 0.000_02 }
+        Self {
+            sigma_m: 0.001,
+            sigma_per_m: 0.000_02,
+        }
     }
 }
 
@@ -128,7 +136,10 @@ pub fn simulate_scan(
     seed: u64,
     progress: &ScanProgress,
 ) -> Result<PointCloud, SimulationError> {
-    if !(noise.sigma_m.is_finite() && noise.sigma_m >= 0.0 && noise.sigma_per_m.is_finite() && noise.sigma_per_m >= 0.0)
+    if !(noise.sigma_m.is_finite()
+        && noise.sigma_m >= 0.0
+        && noise.sigma_per_m.is_finite()
+        && noise.sigma_per_m >= 0.0)
     {
         return Err(SimulationError::InvalidNoise(format!("{noise:?}")));
     }
@@ -143,7 +154,8 @@ pub fn simulate_scan(
             if progress.cancel.load(Ordering::Relaxed) {
                 return None;
             }
-            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (col as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let mut rng =
+                ChaCha8Rng::seed_from_u64(seed ^ (col as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let unit = Normal::new(0.0, 1.0).expect("unit normal is valid");
             let azimuth = col as f64 * step;
             let (sa, ca) = azimuth.sin_cos();
@@ -164,14 +176,21 @@ pub fn simulate_scan(
                 let p = dir_local * measured;
                 // Return strength falls with incidence and (weakly) with range.
                 let cos_inc = normal.dot(&dir).abs();
-                let intensity = (cos_inc * (1.0 - range / (4.0 * settings.range_max_m))).clamp(0.02, 1.0);
-                out.push((Point3::new(p.x as f32, p.y as f32, p.z as f32), intensity as f32));
+                let intensity =
+                    (cos_inc * (1.0 - range / (4.0 * settings.range_max_m))).clamp(0.02, 1.0);
+                out.push((
+                    Point3::new(p.x as f32, p.y as f32, p.z as f32),
+                    intensity as f32,
+                ));
             }
             progress.columns_done.fetch_add(1, Ordering::Relaxed);
             Some(out)
         })
         .collect();
-    let total: usize = per_column.iter().map(|c| c.as_ref().map_or(0, Vec::len)).sum();
+    let total: usize = per_column
+        .iter()
+        .map(|c| c.as_ref().map_or(0, Vec::len))
+        .sum();
     let mut points = Vec::with_capacity(total);
     let mut intensity = Vec::with_capacity(total);
     for column in per_column {
@@ -186,7 +205,11 @@ pub fn simulate_scan(
             intensity.push(i);
         }
     }
-    Ok(PointCloud { points, intensity: Some(intensity), rgb: None })
+    Ok(PointCloud {
+        points,
+        intensity: Some(intensity),
+        rgb: None,
+    })
 }
 
 #[cfg(test)]
@@ -196,7 +219,11 @@ mod tests {
     /// An axis-aligned box room of `size` metres as inward-facing triangles.
     pub(crate) fn box_room(min: [f64; 3], max: [f64; 3]) -> Vec<[Point3<f64>; 3]> {
         let c = |x: usize, y: usize, z: usize| {
-            Point3::new([min[0], max[0]][x], [min[1], max[1]][y], [min[2], max[2]][z])
+            Point3::new(
+                [min[0], max[0]][x],
+                [min[1], max[1]][y],
+                [min[2], max[2]][z],
+            )
         };
         let quads = [
             [c(0, 0, 0), c(1, 0, 0), c(1, 1, 0), c(0, 1, 0)],
@@ -206,20 +233,32 @@ mod tests {
             [c(0, 0, 0), c(0, 1, 0), c(0, 1, 1), c(0, 0, 1)],
             [c(1, 0, 0), c(1, 1, 0), c(1, 1, 1), c(1, 0, 1)],
         ];
-        quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect()
+        quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect()
     }
 
     #[test]
     fn points_lie_on_the_room_walls_within_noise() {
         let scene = Scene::from_triangles(&box_room([0.0, 0.0, 0.0], [6.0, 4.0, 3.0])).unwrap();
         let pose = Isometry3::translation(2.0, 1.5, 1.3);
-        let settings = ScanSettings { resolution: 32, ..Default::default() };
+        let settings = ScanSettings {
+            resolution: 32,
+            ..Default::default()
+        };
         let progress = ScanProgress::default();
-        let noise = NoiseModel { sigma_m: 0.0, sigma_per_m: 0.0 };
+        let noise = NoiseModel {
+            sigma_m: 0.0,
+            sigma_per_m: 0.0,
+        };
         let cloud = simulate_scan(&scene, &pose, &settings, noise, 7, &progress).unwrap();
         // A closed room returns every ray.
         assert_eq!(cloud.len(), settings.measurements());
-        assert_eq!(progress.columns_done.load(Ordering::Relaxed), settings.columns());
+        assert_eq!(
+            progress.columns_done.load(Ordering::Relaxed),
+            settings.columns()
+        );
         for p in &cloud.points {
             let w = pose * p.cast::<f64>();
             let d = [w.x, 6.0 - w.x, w.y, 4.0 - w.y, w.z, 3.0 - w.z]
@@ -233,20 +272,54 @@ mod tests {
     fn same_seed_same_cloud_and_cancel_stops() {
         let scene = Scene::from_triangles(&box_room([0.0, 0.0, 0.0], [5.0, 5.0, 3.0])).unwrap();
         let pose = Isometry3::translation(2.5, 2.5, 1.3);
-        let settings = ScanSettings { resolution: 32, ..Default::default() };
-        let a = simulate_scan(&scene, &pose, &settings, NoiseModel::default(), 3, &ScanProgress::default()).unwrap();
-        let b = simulate_scan(&scene, &pose, &settings, NoiseModel::default(), 3, &ScanProgress::default()).unwrap();
+        let settings = ScanSettings {
+            resolution: 32,
+            ..Default::default()
+        };
+        let a = simulate_scan(
+            &scene,
+            &pose,
+            &settings,
+            NoiseModel::default(),
+            3,
+            &ScanProgress::default(),
+        )
+        .unwrap();
+        let b = simulate_scan(
+            &scene,
+            &pose,
+            &settings,
+            NoiseModel::default(),
+            3,
+            &ScanProgress::default(),
+        )
+        .unwrap();
         assert_eq!(a, b);
         let cancelled = ScanProgress::default();
         cancelled.cancel.store(true, Ordering::Relaxed);
-        let err = simulate_scan(&scene, &pose, &settings, NoiseModel::default(), 3, &cancelled).unwrap_err();
+        let err = simulate_scan(
+            &scene,
+            &pose,
+            &settings,
+            NoiseModel::default(),
+            3,
+            &cancelled,
+        )
+        .unwrap_err();
         assert!(matches!(err, SimulationError::Cancelled { .. }), "{err}");
     }
 
     #[test]
     fn bad_scenes_are_named() {
-        assert!(matches!(Scene::from_triangles(&[]), Err(SimulationError::EmptyScene(_))));
-        let nan = [[Point3::new(f64::NAN, 0.0, 0.0), Point3::origin(), Point3::new(1.0, 0.0, 0.0)]];
+        assert!(matches!(
+            Scene::from_triangles(&[]),
+            Err(SimulationError::EmptyScene(_))
+        ));
+        let nan = [[
+            Point3::new(f64::NAN, 0.0, 0.0),
+            Point3::origin(),
+            Point3::new(1.0, 0.0, 0.0),
+        ]];
         assert!(matches!(
             Scene::from_triangles(&nan),
             Err(SimulationError::NonFiniteTriangle { index: 0 })

@@ -39,7 +39,9 @@ pub enum StoreError {
 pub fn validate_station_id(id: &str) -> Result<(), StoreError> {
     let ok = !id.is_empty()
         && id.len() <= 64
-        && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        && id
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
     if ok {
         Ok(())
     } else {
@@ -80,7 +82,8 @@ impl StationRecord {
     /// The scanner pose as an isometry (scanner frame → map).
     pub fn isometry(&self) -> Isometry3<f64> {
         let [x, y, z, qx, qy, qz, qw] = self.pose;
-        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz));
+        let q =
+            nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz));
         Isometry3::from_parts(nalgebra::Translation3::new(x, y, z), q)
     }
 }
@@ -92,7 +95,10 @@ pub struct ScanStore {
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> StoreError {
-    StoreError::Io { path: path.to_path_buf(), message: e.to_string() }
+    StoreError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
 }
 
 impl ScanStore {
@@ -126,8 +132,12 @@ impl ScanStore {
         let (bounds_min, bounds_max) = bounds(cloud);
         let p = &request.scanner_pose;
         let q = p.rotation.quaternion();
-        let started_unix_s = started.duration_since(SystemTime::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
-        let duration_s = SystemTime::now().duration_since(started).map_or(0.0, |d| d.as_secs_f64());
+        let started_unix_s = started
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map_or(0.0, |d| d.as_secs_f64());
+        let duration_s = SystemTime::now()
+            .duration_since(started)
+            .map_or(0.0, |d| d.as_secs_f64());
         let mut fields = vec!["x".to_string(), "y".into(), "z".into()];
         if cloud.intensity.is_some() {
             fields.push("intensity".into());
@@ -139,7 +149,15 @@ impl ScanStore {
             station_id: id.clone(),
             uri: ply.to_string_lossy().into_owned(),
             frame_id: format!("scanner_{id}"),
-            pose: [p.translation.x, p.translation.y, p.translation.z, q.i, q.j, q.k, q.w],
+            pose: [
+                p.translation.x,
+                p.translation.y,
+                p.translation.z,
+                q.i,
+                q.j,
+                q.k,
+                q.w,
+            ],
             point_count: cloud.len() as u64,
             bounds_min,
             bounds_max,
@@ -163,10 +181,16 @@ impl ScanStore {
         validate_station_id(&record.station_id)?;
         let mut all = self.records()?;
         let Some(slot) = all.iter_mut().find(|r| r.station_id == record.station_id) else {
-            return Err(io_err(&self.dir, format!("station {} is not in the store", record.station_id)));
+            return Err(io_err(
+                &self.dir,
+                format!("station {} is not in the store", record.station_id),
+            ));
         };
         *slot = record.clone();
-        self.write_json(&self.dir.join(format!("station_{}.json", record.station_id)), record)?;
+        self.write_json(
+            &self.dir.join(format!("station_{}.json", record.station_id)),
+            record,
+        )?;
         self.write_json(&self.dir.join("index.json"), &all)
     }
 

@@ -16,7 +16,6 @@ use serde::{Deserialize, Serialize};
 use crate::settings::{ScanSettings, SettingsError};
 use crate::store::{ScanStore, StationRecord, StoreError};
 
-
 /// Phase of a station scan, as reported in the action feedback.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -137,7 +136,10 @@ pub struct WorkflowOptions {
 
 impl Default for WorkflowOptions {
     fn default() -> Self {
-        Self { poll_period: Duration::from_millis(200), timeout_factor: 3.0 }
+        Self {
+            poll_period: Duration::from_millis(200),
+            timeout_factor: 3.0,
+        }
     }
 }
 
@@ -156,7 +158,10 @@ pub fn run_station(
     let deadline_s = request.settings.estimated_seconds() * options.timeout_factor + 60.0;
     let started = Instant::now();
     let started_wall = std::time::SystemTime::now();
-    on_progress(Progress { phase: ScanPhase::Configuring, percent: 0.0 });
+    on_progress(Progress {
+        phase: ScanPhase::Configuring,
+        percent: 0.0,
+    });
     driver.start(request)?;
     let mut last = None;
     let cloud = loop {
@@ -166,7 +171,11 @@ pub fn run_station(
         }
         if started.elapsed().as_secs_f64() > deadline_s {
             driver.cancel();
-            return Err(ScanError::Timeout { station: request.station_id.clone(), seconds: deadline_s, last });
+            return Err(ScanError::Timeout {
+                station: request.station_id.clone(),
+                seconds: deadline_s,
+                last,
+            });
         }
         match driver.poll()? {
             DriverStatus::Running(p) => {
@@ -179,8 +188,14 @@ pub fn run_station(
             DriverStatus::Finished(cloud) => break cloud,
         }
     };
-    on_progress(Progress { phase: ScanPhase::Saving, percent: 99.0 });
+    on_progress(Progress {
+        phase: ScanPhase::Saving,
+        percent: 99.0,
+    });
     let record = store.save(request, &cloud, started_wall, driver.name())?;
-    on_progress(Progress { phase: ScanPhase::Done, percent: 100.0 });
+    on_progress(Progress {
+        phase: ScanPhase::Done,
+        percent: 100.0,
+    });
     Ok(record)
 }

@@ -10,7 +10,13 @@ use nalgebra::Point3;
 
 fn room() -> Vec<[Point3<f64>; 3]> {
     let (min, max) = ([0.0, 0.0, 0.0], [8.0, 5.0, 2.8]);
-    let c = |x: usize, y: usize, z: usize| Point3::new([min[0], max[0]][x], [min[1], max[1]][y], [min[2], max[2]][z]);
+    let c = |x: usize, y: usize, z: usize| {
+        Point3::new(
+            [min[0], max[0]][x],
+            [min[1], max[1]][y],
+            [min[2], max[2]][z],
+        )
+    };
     let quads = [
         [c(0, 0, 0), c(1, 0, 0), c(1, 1, 0), c(0, 1, 0)],
         [c(0, 0, 1), c(1, 0, 1), c(1, 1, 1), c(0, 1, 1)],
@@ -19,14 +25,20 @@ fn room() -> Vec<[Point3<f64>; 3]> {
         [c(0, 0, 0), c(0, 1, 0), c(0, 1, 1), c(0, 0, 1)],
         [c(1, 0, 0), c(1, 1, 0), c(1, 1, 1), c(1, 0, 1)],
     ];
-    quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect()
+    quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect()
 }
 
 fn request(id: &str) -> StationRequest {
     StationRequest {
         station_id: id.into(),
         scanner_pose: scanner_pose(3.0, 2.0, 0.4, 1.3),
-        settings: ScanSettings { resolution: 32, ..Default::default() },
+        settings: ScanSettings {
+            resolution: 32,
+            ..Default::default()
+        },
     }
 }
 
@@ -37,33 +49,62 @@ fn a_station_is_scanned_reported_and_persisted() {
     let scene = Arc::new(Scene::from_triangles(&room()).unwrap());
     // A small time scale keeps the scanner's clock in play without taking minutes.
     let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), 1, 0.02);
-    let options = WorkflowOptions { poll_period: Duration::from_millis(20), ..Default::default() };
+    let options = WorkflowOptions {
+        poll_period: Duration::from_millis(20),
+        ..Default::default()
+    };
     let mut phases = Vec::new();
     let mut percents = Vec::new();
-    let record = run_station(&mut faro, &request("s1"), &store, options, &AtomicBool::new(false), |p| {
-        phases.push(p.phase);
-        percents.push(p.percent);
-    })
+    let record = run_station(
+        &mut faro,
+        &request("s1"),
+        &store,
+        options,
+        &AtomicBool::new(false),
+        |p| {
+            phases.push(p.phase);
+            percents.push(p.percent);
+        },
+    )
     .unwrap();
     assert_eq!(phases.first(), Some(&ScanPhase::Configuring));
     assert_eq!(phases.last(), Some(&ScanPhase::Done));
     assert!(phases.contains(&ScanPhase::Scanning), "{phases:?}");
-    assert!(percents.windows(2).all(|w| w[0] <= w[1]), "progress goes backwards: {percents:?}");
+    assert!(
+        percents.windows(2).all(|w| w[0] <= w[1]),
+        "progress goes backwards: {percents:?}"
+    );
     let (cloud, _) = read_cloud(&record.uri).unwrap();
     assert_eq!(cloud.len() as u64, record.point_count);
-    assert_eq!(record.point_count as usize, request("s1").settings.measurements());
+    assert_eq!(
+        record.point_count as usize,
+        request("s1").settings.measurements()
+    );
     // Points land on the room's surfaces once mapped through the recorded pose.
     let pose = record.isometry();
     for p in cloud.points.iter().step_by(97) {
         let w = pose * p.cast::<f64>();
-        let d = [w.x, 8.0 - w.x, w.y, 5.0 - w.y, w.z, 2.8 - w.z].into_iter().fold(f64::INFINITY, f64::min);
+        let d = [w.x, 8.0 - w.x, w.y, 5.0 - w.y, w.z, 2.8 - w.z]
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
         assert!(d.abs() < 0.01, "point {w} is {d} m from every surface");
     }
     let stored = store.records().unwrap();
     assert_eq!(stored.len(), 1);
-    assert_eq!((stored[0].station_id.as_str(), stored[0].point_count, &stored[0].uri), ("s1", record.point_count, &record.uri));
+    assert_eq!(
+        (
+            stored[0].station_id.as_str(),
+            stored[0].point_count,
+            &stored[0].uri
+        ),
+        ("s1", record.point_count, &record.uri)
+    );
     // JSON keeps poses to the last bit or so.
-    assert!(stored[0].pose.iter().zip(&record.pose).all(|(a, b)| (a - b).abs() < 1e-12));
+    assert!(stored[0]
+        .pose
+        .iter()
+        .zip(&record.pose)
+        .all(|(a, b)| (a - b).abs() < 1e-12));
 }
 
 #[test]
@@ -74,7 +115,10 @@ fn cancel_stops_the_scan_and_persists_nothing() {
     // Paced at real speed: this would take minutes without the cancel.
     let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), 1, 1.0);
     let cancel = AtomicBool::new(false);
-    let options = WorkflowOptions { poll_period: Duration::from_millis(10), ..Default::default() };
+    let options = WorkflowOptions {
+        poll_period: Duration::from_millis(10),
+        ..Default::default()
+    };
     let mut polls = 0;
     let err = run_station(&mut faro, &request("s2"), &store, options, &cancel, |_| {
         polls += 1;
@@ -96,8 +140,15 @@ fn bad_requests_are_refused_with_reasons() {
     let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), 1, 0.0);
     let mut bad = request("s3");
     bad.settings.quality = 9;
-    let err = run_station(&mut faro, &bad, &store, WorkflowOptions::default(), &AtomicBool::new(false), |_| {})
-        .unwrap_err();
+    let err = run_station(
+        &mut faro,
+        &bad,
+        &store,
+        WorkflowOptions::default(),
+        &AtomicBool::new(false),
+        |_| {},
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("quality"), "{err}");
     let err = run_station(
         &mut faro,

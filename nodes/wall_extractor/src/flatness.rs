@@ -67,7 +67,12 @@ impl WallFrame {
         let n = plane.normal;
         let u = Vector3::new(-n.y, n.x, 0.0).normalize();
         let v = n.cross(&u);
-        Self { origin: plane.project(near), u, v, n }
+        Self {
+            origin: plane.project(near),
+            u,
+            v,
+            n,
+        }
     }
 
     /// (u, v, w) of a point.
@@ -177,7 +182,10 @@ pub struct SurfaceGrid {
 impl SurfaceGrid {
     /// Centre (u, v) of cell (iu, iv).
     pub fn centre(&self, iu: usize, iv: usize) -> (f64, f64) {
-        (self.u0 + (iu as f64 + 0.5) * self.cell, self.v0 + (iv as f64 + 0.5) * self.cell)
+        (
+            self.u0 + (iu as f64 + 0.5) * self.cell,
+            self.v0 + (iv as f64 + 0.5) * self.cell,
+        )
     }
 
     /// True when the cell holds surface.
@@ -187,13 +195,23 @@ impl SurfaceGrid {
 
     /// (u min, u max, v min, v max) over surface cells, or `None` when there is none.
     pub fn surface_extent(&self) -> Option<[f64; 4]> {
-        let mut e = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+        let mut e = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
         for iv in 0..self.nv {
             for iu in 0..self.nu {
                 if self.is_surface(iu, iv) {
                     let (u, v) = self.centre(iu, iv);
                     let h = self.cell / 2.0;
-                    e = [e[0].min(u - h), e[1].max(u + h), e[2].min(v - h), e[3].max(v + h)];
+                    e = [
+                        e[0].min(u - h),
+                        e[1].max(u + h),
+                        e[2].min(v - h),
+                        e[3].max(v + h),
+                    ];
                 }
             }
         }
@@ -240,23 +258,46 @@ pub struct WallFlatness {
 /// Estimates the surface of a wall from its points and measures straightedge flatness.
 ///
 /// `plane` is the wall's best-fit plane (normal into the room), `points` its inliers.
-pub fn measure(points: &[Point3<f64>], plane: &Plane, params: &FlatnessParams) -> Option<WallFlatness> {
+pub fn measure(
+    points: &[Point3<f64>],
+    plane: &Plane,
+    params: &FlatnessParams,
+) -> Option<WallFlatness> {
     let first = points.first()?;
     let frame = WallFrame::new(plane, first);
     let grid = surface_grid(points, frame, params)?;
     let patches = patches(&grid, params);
     let flatness_mm = patches.iter().map(|p| p.flatness_mm).reduce(f64::max);
     let ptv_mm = patches.iter().map(|p| p.ptv_mm).reduce(f64::max);
-    let max_abs_deviation_mm =
-        grid.deviation.iter().filter(|d| d.is_finite()).fold(0.0f64, |m, d| m.max(d.abs())) * 1e3;
+    let max_abs_deviation_mm = grid
+        .deviation
+        .iter()
+        .filter(|d| d.is_finite())
+        .fold(0.0f64, |m, d| m.max(d.abs()))
+        * 1e3;
     let pass = flatness_mm.is_some_and(|f| f <= params.tolerance_mm);
-    Some(WallFlatness { grid, patches, flatness_mm, ptv_mm, max_abs_deviation_mm, pass })
+    Some(WallFlatness {
+        grid,
+        patches,
+        flatness_mm,
+        ptv_mm,
+        max_abs_deviation_mm,
+        pass,
+    })
 }
 
-fn surface_grid(points: &[Point3<f64>], frame: WallFrame, params: &FlatnessParams) -> Option<SurfaceGrid> {
+fn surface_grid(
+    points: &[Point3<f64>],
+    frame: WallFrame,
+    params: &FlatnessParams,
+) -> Option<SurfaceGrid> {
     let cell = params.cell;
-    let (mut umin, mut umax, mut vmin, mut vmax) =
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut umin, mut umax, mut vmin, mut vmax) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for p in points {
         let l = frame.local(p);
         umin = umin.min(l.x);
@@ -317,7 +358,16 @@ fn surface_grid(points: &[Point3<f64>], frame: WallFrame, params: &FlatnessParam
             acc.value_at_centre().unwrap_or(f64::NAN)
         })
         .collect();
-    Some(SurfaceGrid { frame, u0, v0, cell, nu, nv, counts, deviation })
+    Some(SurfaceGrid {
+        frame,
+        u0,
+        v0,
+        cell,
+        nu,
+        nv,
+        counts,
+        deviation,
+    })
 }
 
 /// Origins of patches of side `size` stepping by `step` over [lo, hi]; one patch of the
@@ -340,7 +390,13 @@ fn patch_origins(lo: f64, hi: f64, size: f64, step: f64) -> (Vec<f64>, f64) {
 }
 
 /// Cells (iu, iv) whose centres lie in the rectangle.
-pub fn cells_in(grid: &SurfaceGrid, u0: f64, v0: f64, w: f64, h: f64) -> impl Iterator<Item = (usize, usize)> + '_ {
+pub fn cells_in(
+    grid: &SurfaceGrid,
+    u0: f64,
+    v0: f64,
+    w: f64,
+    h: f64,
+) -> impl Iterator<Item = (usize, usize)> + '_ {
     let c = grid.cell;
     let iu0 = (((u0 - grid.u0) / c) - 0.5).ceil().max(0.0) as usize;
     let iu1 = ((((u0 + w - grid.u0) / c) - 0.5).floor().max(-1.0) + 1.0) as usize;
@@ -351,10 +407,15 @@ pub fn cells_in(grid: &SurfaceGrid, u0: f64, v0: f64, w: f64, h: f64) -> impl It
 }
 
 fn patches(grid: &SurfaceGrid, params: &FlatnessParams) -> Vec<Patch> {
-    let Some(ext) = grid.surface_extent() else { return Vec::new() };
+    let Some(ext) = grid.surface_extent() else {
+        return Vec::new();
+    };
     let (us, w) = patch_origins(ext[0], ext[1], params.patch_size, params.patch_step);
     let (vs, h) = patch_origins(ext[2], ext[3], params.patch_size, params.patch_step);
-    let origins: Vec<(f64, f64)> = vs.iter().flat_map(|&v| us.iter().map(move |&u| (u, v))).collect();
+    let origins: Vec<(f64, f64)> = vs
+        .iter()
+        .flat_map(|&v| us.iter().map(move |&u| (u, v)))
+        .collect();
     origins
         .par_iter()
         .filter_map(|&(u0, v0)| {
@@ -433,7 +494,10 @@ mod tests {
     #[test]
     fn noise_alone_is_not_unevenness() {
         let pts = noisy_wall(0.0, 0.001);
-        let plane = Plane { normal: Vector3::x(), d: 0.0 };
+        let plane = Plane {
+            normal: Vector3::x(),
+            d: 0.0,
+        };
         let f = measure(&pts, &plane, &FlatnessParams::default()).unwrap();
         let flat = f.flatness_mm.unwrap();
         // Raw points would give about 4 mm (4 sigma of 1 mm noise); the estimate stays small.
@@ -444,12 +508,18 @@ mod tests {
     #[test]
     fn a_bump_is_measured() {
         let pts = noisy_wall(0.006, 0.001);
-        let plane = Plane { normal: Vector3::x(), d: 0.0 };
+        let plane = Plane {
+            normal: Vector3::x(),
+            d: 0.0,
+        };
         let f = measure(&pts, &plane, &FlatnessParams::default()).unwrap();
         let flat = f.flatness_mm.unwrap();
         // Patch 2 x 2 m over a 6 mm Gaussian bump: the worst patch keeps most of it.
         assert!(flat > 3.0 && flat < 6.0, "flatness {flat}");
         assert!(f.patches.len() > 10);
-        assert!(f.patches.iter().all(|p| (p.width - 2.0).abs() < 1e-9 && p.height <= 2.0 + 1e-9));
+        assert!(f
+            .patches
+            .iter()
+            .all(|p| (p.width - 2.0).abs() < 1e-9 && p.height <= 2.0 + 1e-9));
     }
 }

@@ -69,7 +69,10 @@ pub struct GeometryParams {
 
 impl Default for GeometryParams {
     fn default() -> Self {
-        Self { corner_search: 0.6, min_corner_angle_deg: 30.0 }
+        Self {
+            corner_search: 0.6,
+            min_corner_angle_deg: 30.0,
+        }
     }
 }
 
@@ -80,7 +83,12 @@ pub fn tilt_mm_per_m(plane: &Plane) -> f64 {
 }
 
 /// Dimensions of every wall and the wireframe.
-pub fn dimensions(walls: &[WallInput], floor: Option<&Plane>, ceiling: Option<&Plane>, params: &GeometryParams) -> (Vec<WallDims>, Wireframe) {
+pub fn dimensions(
+    walls: &[WallInput],
+    floor: Option<&Plane>,
+    ceiling: Option<&Plane>,
+    params: &GeometryParams,
+) -> (Vec<WallDims>, Wireframe) {
     let cos_max = params.min_corner_angle_deg.to_radians().cos();
     // The level where lengths are taken: the floor, else the lowest observed wall bottom.
     let level = floor.copied().unwrap_or_else(|| {
@@ -88,7 +96,10 @@ pub fn dimensions(walls: &[WallInput], floor: Option<&Plane>, ceiling: Option<&P
             .iter()
             .map(|w| w.frame.world(0.0, w.v_range[0], 0.0).z)
             .fold(f64::INFINITY, f64::min);
-        Plane { normal: Vector3::z(), d: -z }
+        Plane {
+            normal: Vector3::z(),
+            d: -z,
+        }
     });
     // Candidate corner for each wall end: (neighbour, point, gap).
     let find = |i: usize, end: usize| -> Option<(usize, Point3<f64>)> {
@@ -99,7 +110,9 @@ pub fn dimensions(walls: &[WallInput], floor: Option<&Plane>, ceiling: Option<&P
             if j == i || w.plane.normal.dot(&o.plane.normal).abs() > cos_max {
                 continue;
             }
-            let Some(p) = intersect_three(&w.plane, &o.plane, &level) else { continue };
+            let Some(p) = intersect_three(&w.plane, &o.plane, &level) else {
+                continue;
+            };
             let gap = (w.frame.local(&p).x - u_end).abs();
             let uj = o.frame.local(&p).x;
             let tol = params.corner_search;
@@ -128,7 +141,11 @@ pub fn dimensions(walls: &[WallInput], floor: Option<&Plane>, ceiling: Option<&P
                 Some(j) => intersect_three(&w.plane, &walls[j].plane, c),
                 None => line_level(&w.plane, &w.frame, &floor_pt, c),
             });
-            WallEnd { neighbour, floor: floor_pt, ceiling: ceiling_pt }
+            WallEnd {
+                neighbour,
+                floor: floor_pt,
+                ceiling: ceiling_pt,
+            }
         };
         let ends = [make_end(0), make_end(1)];
         let length_m = (ends[1].floor - ends[0].floor).norm();
@@ -142,14 +159,25 @@ pub fn dimensions(walls: &[WallInput], floor: Option<&Plane>, ceiling: Option<&P
                 w.frame.world(l.x, (w.v_range[0] + w.v_range[1]) / 2.0, 0.0)
             }
         };
-        dims.push(WallDims { ends, length_m, height_m, tilt_mm_per_m: tilt_mm_per_m(&w.plane), mid_point });
+        dims.push(WallDims {
+            ends,
+            length_m,
+            height_m,
+            tilt_mm_per_m: tilt_mm_per_m(&w.plane),
+            mid_point,
+        });
     }
     let wireframe = wireframe(&dims);
     (dims, wireframe)
 }
 
 /// The point of the wall plane on `level` with the same position along the wall as `p`.
-fn line_level(plane: &Plane, frame: &WallFrame, p: &Point3<f64>, level: &Plane) -> Option<Point3<f64>> {
+fn line_level(
+    plane: &Plane,
+    frame: &WallFrame,
+    p: &Point3<f64>,
+    level: &Plane,
+) -> Option<Point3<f64>> {
     let across = Plane::from_point_normal(p, &frame.u);
     intersect_three(plane, level, &across)
 }
@@ -159,12 +187,13 @@ fn wireframe(dims: &[WallDims]) -> Wireframe {
     // Shared corners: vertex key (smaller wall, larger wall, level) for neighbour corners,
     // (wall, end, level) for open ends.
     let mut keys: std::collections::HashMap<(usize, usize, u8, bool), usize> = Default::default();
-    let mut vertex = |wf: &mut Wireframe, key: (usize, usize, u8, bool), p: &Point3<f64>| -> usize {
-        *keys.entry(key).or_insert_with(|| {
-            wf.vertices.push([p.x, p.y, p.z]);
-            wf.vertices.len() - 1
-        })
-    };
+    let mut vertex =
+        |wf: &mut Wireframe, key: (usize, usize, u8, bool), p: &Point3<f64>| -> usize {
+            *keys.entry(key).or_insert_with(|| {
+                wf.vertices.push([p.x, p.y, p.z]);
+                wf.vertices.len() - 1
+            })
+        };
     let mut edges = std::collections::BTreeSet::new();
     for (i, d) in dims.iter().enumerate() {
         let mut ids = [[None, None], [None, None]];
@@ -201,7 +230,12 @@ mod tests {
     fn wall(n: [f64; 3], through: [f64; 3], u: [f64; 2]) -> WallInput {
         let plane = Plane::from_point_normal(&Point3::from(through), &Vector3::from(n));
         let frame = WallFrame::new(&plane, &Point3::from(through));
-        WallInput { plane, frame, u_range: u, v_range: [-1.2, 1.2] }
+        WallInput {
+            plane,
+            frame,
+            u_range: u,
+            v_range: [-1.2, 1.2],
+        }
     }
 
     #[test]
@@ -213,9 +247,20 @@ mod tests {
             wall([0.0, -1.0, 0.0], [2.5, 4.0, 1.3], [-2.4, 2.4]),
             wall([1.0, 0.0, 0.0], [0.0, 2.0, 1.3], [-1.9, 1.9]),
         ];
-        let floor = Plane { normal: Vector3::z(), d: 0.0 };
-        let ceiling = Plane { normal: -Vector3::z(), d: 2.7 };
-        let (dims, wf) = dimensions(&walls, Some(&floor), Some(&ceiling), &GeometryParams::default());
+        let floor = Plane {
+            normal: Vector3::z(),
+            d: 0.0,
+        };
+        let ceiling = Plane {
+            normal: -Vector3::z(),
+            d: 2.7,
+        };
+        let (dims, wf) = dimensions(
+            &walls,
+            Some(&floor),
+            Some(&ceiling),
+            &GeometryParams::default(),
+        );
         assert!((dims[0].length_m - 5.0).abs() < 1e-9);
         assert!((dims[1].length_m - 4.0).abs() < 1e-9);
         assert!((dims[2].height_m.unwrap() - 2.7).abs() < 1e-9);

@@ -73,23 +73,51 @@ pub struct InspectParams {
 impl InspectParams {
     /// Names accepted by [`InspectParams::set`].
     pub const KEYS: &'static [&'static str] = &[
-        "voxel", "k", "theta_deg", "curvature", "min_region", "merge_angle_deg", "merge_offset", "inlier_band",
-        "min_wall_width", "min_wall_height_fraction", "edge_margin", "tolerance_mm", "patch_size", "patch_step",
-        "min_coverage", "cell", "local_cells", "max_angle_deg", "max_offset", "min_overlap", "corner_search",
+        "voxel",
+        "k",
+        "theta_deg",
+        "curvature",
+        "min_region",
+        "merge_angle_deg",
+        "merge_offset",
+        "inlier_band",
+        "min_wall_width",
+        "min_wall_height_fraction",
+        "edge_margin",
+        "tolerance_mm",
+        "patch_size",
+        "patch_step",
+        "min_coverage",
+        "cell",
+        "local_cells",
+        "max_angle_deg",
+        "max_offset",
+        "min_overlap",
+        "corner_search",
     ];
 
     /// Sets one parameter from text; unknown keys and meaningless values are errors.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), Error> {
-        let bad = |m: String| Error::Param { key: key.to_string(), message: m };
+        let bad = |m: String| Error::Param {
+            key: key.to_string(),
+            message: m,
+        };
         let num = |v: &str| -> Result<f64, Error> {
-            let x: f64 = v.trim().parse().map_err(|_| bad(format!("'{v}' is not a number")))?;
+            let x: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| bad(format!("'{v}' is not a number")))?;
             if !x.is_finite() || x <= 0.0 {
                 return Err(bad(format!("{x} must be a positive finite number")));
             }
             Ok(x)
         };
         let count = |v: &str| -> Result<usize, Error> {
-            v.trim().parse::<usize>().ok().filter(|&n| n > 0).ok_or_else(|| bad(format!("'{v}' is not a positive integer")))
+            v.trim()
+                .parse::<usize>()
+                .ok()
+                .filter(|&n| n > 0)
+                .ok_or_else(|| bad(format!("'{v}' is not a positive integer")))
         };
         let fraction = |v: &str| -> Result<f64, Error> {
             let x = num(v)?;
@@ -122,10 +150,18 @@ impl InspectParams {
             "max_offset" => self.matching.max_offset = num(value)?,
             "min_overlap" => self.matching.min_overlap = fraction(value)?,
             "corner_search" => self.geometry.corner_search = num(value)?,
-            _ => return Err(bad(format!("unknown; known parameters: {}", Self::KEYS.join(", ")))),
+            _ => {
+                return Err(bad(format!(
+                    "unknown; known parameters: {}",
+                    Self::KEYS.join(", ")
+                )))
+            }
         }
         if f.cell * 4.0 > f.patch_size {
-            return Err(bad(format!("cell {} m is too coarse for a {} m straightedge", f.cell, f.patch_size)));
+            return Err(bad(format!(
+                "cell {} m is too coarse for a {} m straightedge",
+                f.cell, f.patch_size
+            )));
         }
         Ok(())
     }
@@ -189,8 +225,17 @@ pub struct Inspection {
 ///
 /// `scan_to_map` takes cloud-frame coordinates to the map (BIM) frame; all reported
 /// geometry stays in the cloud frame, matching and deviations are computed in the map frame.
-pub fn inspect(cloud: &PointCloud, faces: &[DesignFace], scan_to_map: &Isometry3<f64>, params: &InspectParams) -> Result<Inspection, Error> {
-    let bad = cloud.points.iter().filter(|p| !p.iter().all(|c| c.is_finite())).count();
+pub fn inspect(
+    cloud: &PointCloud,
+    faces: &[DesignFace],
+    scan_to_map: &Isometry3<f64>,
+    params: &InspectParams,
+) -> Result<Inspection, Error> {
+    let bad = cloud
+        .points
+        .iter()
+        .filter(|p| !p.iter().all(|c| c.is_finite()))
+        .count();
     if bad > 0 {
         return Err(Error::NonFinite(bad));
     }
@@ -198,11 +243,18 @@ pub fn inspect(cloud: &PointCloud, faces: &[DesignFace], scan_to_map: &Isometry3
     let t = std::time::Instant::now();
     let pick = |c: PlaneClass| planes.iter().find(|p| p.class == c).map(|p| p.plane);
     let (floor, ceiling) = (pick(PlaneClass::Floor), pick(PlaneClass::Ceiling));
-    let walls: Vec<&segment::ExtractedPlane> = planes.iter().filter(|p| p.class == PlaneClass::Wall && p.points.len() >= 100).collect();
+    let walls: Vec<&segment::ExtractedPlane> = planes
+        .iter()
+        .filter(|p| p.class == PlaneClass::Wall && p.points.len() >= 100)
+        .collect();
     let flat: Vec<(WallFlatness, Vec<Point3<f64>>)> = walls
         .iter()
         .map(|w| {
-            let pts: Vec<Point3<f64>> = w.points.iter().map(|&i| cloud.points[i as usize].cast()).collect();
+            let pts: Vec<Point3<f64>> = w
+                .points
+                .iter()
+                .map(|&i| cloud.points[i as usize].cast())
+                .collect();
             let f = flatness::measure(&pts, &w.plane, &params.flatness);
             (f, pts)
         })
@@ -216,20 +268,34 @@ pub fn inspect(cloud: &PointCloud, faces: &[DesignFace], scan_to_map: &Isometry3
         .zip(&flat)
         .map(|(w, (f, _))| {
             let e = f.grid.surface_extent().unwrap_or([0.0; 4]);
-            WallInput { plane: w.plane, frame: f.grid.frame, u_range: [e[0], e[1]], v_range: [e[2], e[3]] }
+            WallInput {
+                plane: w.plane,
+                frame: f.grid.frame,
+                u_range: [e[0], e[1]],
+                v_range: [e[2], e[3]],
+            }
         })
         .collect();
-    let (dims, wireframe) = geometry::dimensions(&inputs, floor.as_ref(), ceiling.as_ref(), &params.geometry);
+    let (dims, wireframe) =
+        geometry::dimensions(&inputs, floor.as_ref(), ceiling.as_ref(), &params.geometry);
     let scanned: Vec<ScannedWall> = walls
         .iter()
         .zip(&dims)
-        .map(|(w, d)| ScannedWall { plane: w.plane, centroid: w.centroid, ends: [d.ends[0].floor, d.ends[1].floor] }.transformed(scan_to_map))
+        .map(|(w, d)| {
+            ScannedWall {
+                plane: w.plane,
+                centroid: w.centroid,
+                ends: [d.ends[0].floor, d.ends[1].floor],
+            }
+            .transformed(scan_to_map)
+        })
         .collect();
     let m = matching::match_walls(&scanned, faces, &params.matching);
     let mut reports = Vec::with_capacity(walls.len());
     for (i, ((w, (f, _)), d)) in walls.iter().zip(flat).zip(dims).enumerate() {
         let face = m.assignment[i].map(|j| &faces[j]);
-        let deviation_mm = face.map(|f| f.plane.signed_distance(&(scan_to_map * d.mid_point)) * 1e3);
+        let deviation_mm =
+            face.map(|f| f.plane.signed_distance(&(scan_to_map * d.mid_point)) * 1e3);
         reports.push(WallReport {
             bim_id: face.map(|f| f.wall_id.clone()),
             bim_name: face.map(|f| f.wall_name.clone()),
@@ -253,19 +319,34 @@ pub fn inspect(cloud: &PointCloud, faces: &[DesignFace], scan_to_map: &Isometry3
         ceiling,
         wireframe,
         unseen_bim_walls: unseen,
-        other_planes: planes.iter().filter(|p| p.class == PlaneClass::Other).count(),
-        timings: Timings { segment: seg_timings, flatness_s, match_dims_s },
+        other_planes: planes
+            .iter()
+            .filter(|p| p.class == PlaneClass::Other)
+            .count(),
+        timings: Timings {
+            segment: seg_timings,
+            flatness_s,
+            match_dims_s,
+        },
     })
 }
 
 /// As-built IFC corrections: each matched BIM wall moved along its design face normal (map
 /// frame) by the measured offset; a wall seen from both sides moves by the mean of the two.
-pub fn asbuilt_corrections(ins: &Inspection, faces: &[DesignFace]) -> Vec<bimscan_bim::asbuilt::WallCorrection> {
+pub fn asbuilt_corrections(
+    ins: &Inspection,
+    faces: &[DesignFace],
+) -> Vec<bimscan_bim::asbuilt::WallCorrection> {
     let mut by_wall: Vec<(String, nalgebra::Vector3<f64>, usize)> = Vec::new();
     for w in &ins.walls {
-        let (Some(j), Some(dev)) = (w.design_face, w.deviation_mm) else { continue };
+        let (Some(j), Some(dev)) = (w.design_face, w.deviation_mm) else {
+            continue;
+        };
         let t = faces[j].plane.normal * (dev / 1e3);
-        match by_wall.iter_mut().find(|(id, _, _)| *id == faces[j].wall_id) {
+        match by_wall
+            .iter_mut()
+            .find(|(id, _, _)| *id == faces[j].wall_id)
+        {
             Some(e) => {
                 e.1 += t;
                 e.2 += 1;
@@ -277,7 +358,10 @@ pub fn asbuilt_corrections(ins: &Inspection, faces: &[DesignFace]) -> Vec<bimsca
         .into_iter()
         .map(|(global_id, t, n)| {
             let t = t / n as f64;
-            bimscan_bim::asbuilt::WallCorrection { global_id, translation: [t.x, t.y, t.z] }
+            bimscan_bim::asbuilt::WallCorrection {
+                global_id,
+                translation: [t.x, t.y, t.z],
+            }
         })
         .collect()
 }

@@ -44,7 +44,10 @@ impl DesignFace {
                 w.faces().into_iter().map(move |f| DesignFace {
                     wall_id: id.clone(),
                     wall_name: name.clone(),
-                    plane: Plane { normal: Vector3::from(f.normal).normalize(), d: -f.offset },
+                    plane: Plane {
+                        normal: Vector3::from(f.normal).normalize(),
+                        d: -f.offset,
+                    },
                     p0: f.p0,
                     p1: f.p1,
                     z_min: f.z_min,
@@ -61,7 +64,9 @@ impl DesignFace {
     /// Position of a plan point along the face from `p0` (m).
     fn along(&self, p: &Point3<f64>) -> f64 {
         let len = self.length().max(1e-9);
-        ((p.x - self.p0[0]) * (self.p1[0] - self.p0[0]) + (p.y - self.p0[1]) * (self.p1[1] - self.p0[1])) / len
+        ((p.x - self.p0[0]) * (self.p1[0] - self.p0[0])
+            + (p.y - self.p0[1]) * (self.p1[1] - self.p0[1]))
+            / len
     }
 }
 
@@ -79,7 +84,11 @@ pub struct ScannedWall {
 impl ScannedWall {
     /// Moves the scanned wall from the scan frame into the map frame.
     pub fn transformed(&self, t: &Isometry3<f64>) -> Self {
-        Self { plane: self.plane.transformed(t), centroid: t * self.centroid, ends: [t * self.ends[0], t * self.ends[1]] }
+        Self {
+            plane: self.plane.transformed(t),
+            centroid: t * self.centroid,
+            ends: [t * self.ends[0], t * self.ends[1]],
+        }
     }
 }
 
@@ -96,7 +105,11 @@ pub struct MatchParams {
 
 impl Default for MatchParams {
     fn default() -> Self {
-        Self { max_angle_deg: 15.0, max_offset: 0.3, min_overlap: 0.3 }
+        Self {
+            max_angle_deg: 15.0,
+            max_offset: 0.3,
+            min_overlap: 0.3,
+        }
     }
 }
 
@@ -131,11 +144,18 @@ pub struct Matching {
 }
 
 /// Optimal one-to-one assignment of scanned walls to design faces.
-pub fn match_walls(scanned: &[ScannedWall], faces: &[DesignFace], params: &MatchParams) -> Matching {
+pub fn match_walls(
+    scanned: &[ScannedWall],
+    faces: &[DesignFace],
+    params: &MatchParams,
+) -> Matching {
     let n = scanned.len();
     let m = faces.len();
     if n == 0 || m == 0 {
-        return Matching { assignment: vec![None; n], cost: vec![None; n] };
+        return Matching {
+            assignment: vec![None; n],
+            cost: vec![None; n],
+        };
     }
     // Forbidden pairs get a cost above any sum of allowed ones, so they are taken only when
     // nothing else is possible, and then dropped.
@@ -150,7 +170,10 @@ pub fn match_walls(scanned: &[ScannedWall], faces: &[DesignFace], params: &Match
         }
     }
     let assign = hungarian(&cost);
-    let mut out = Matching { assignment: vec![None; n], cost: vec![None; n] };
+    let mut out = Matching {
+        assignment: vec![None; n],
+        cost: vec![None; n],
+    };
     for i in 0..n {
         let j = assign[i];
         if j < m && cost[i][j] < forbidden {
@@ -232,7 +255,11 @@ mod tests {
         // Greedy row by row takes (0,0)=1 then (1,1)=10: 11. Optimal: (0,1)+(1,0) = 2+2 = 4.
         let cost = vec![vec![1.0, 2.0], vec![2.0, 10.0]];
         assert_eq!(hungarian(&cost), vec![1, 0]);
-        let cost = vec![vec![4.0, 1.0, 3.0], vec![2.0, 0.0, 5.0], vec![3.0, 2.0, 2.0]];
+        let cost = vec![
+            vec![4.0, 1.0, 3.0],
+            vec![2.0, 0.0, 5.0],
+            vec![3.0, 2.0, 2.0],
+        ];
         let a = hungarian(&cost);
         let total: f64 = a.iter().enumerate().map(|(i, &j)| cost[i][j]).sum();
         assert_eq!(total, 5.0);
@@ -242,7 +269,10 @@ mod tests {
         DesignFace {
             wall_id: id.into(),
             wall_name: id.into(),
-            plane: Plane { normal: Vector3::from(n), d: -offset },
+            plane: Plane {
+                normal: Vector3::from(n),
+                d: -offset,
+            },
             p0,
             p1,
             z_min: 0.0,
@@ -259,12 +289,18 @@ mod tests {
             face("A", [0.0, -1.0, 0.0], 0.2, [0.0, -0.2], [5.0, -0.2]),
         ];
         let near = ScannedWall {
-            plane: Plane { normal: Vector3::y(), d: -0.015 },
+            plane: Plane {
+                normal: Vector3::y(),
+                d: -0.015,
+            },
             centroid: Point3::new(2.5, 0.015, 1.3),
             ends: [Point3::new(0.0, 0.015, 0.0), Point3::new(5.0, 0.015, 0.0)],
         };
         let far = ScannedWall {
-            plane: Plane { normal: Vector3::y(), d: -1.0 },
+            plane: Plane {
+                normal: Vector3::y(),
+                d: -1.0,
+            },
             centroid: Point3::new(2.5, 1.0, 1.3),
             ends: [Point3::new(0.0, 1.0, 0.0), Point3::new(5.0, 1.0, 0.0)],
         };

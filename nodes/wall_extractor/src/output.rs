@@ -77,7 +77,11 @@ impl WallsJson {
             .map(|w| WallJson {
                 bim_id: w.bim_id.clone(),
                 plane: PlaneJson {
-                    normal: [round(w.plane.normal.x, 9), round(w.plane.normal.y, 9), round(w.plane.normal.z, 9)],
+                    normal: [
+                        round(w.plane.normal.x, 9),
+                        round(w.plane.normal.y, 9),
+                        round(w.plane.normal.z, 9),
+                    ],
                     d: round(w.plane.d, 6),
                 },
                 flatness_mm: w.flatness.flatness_mm.map(|x| round(x, 3)),
@@ -94,7 +98,11 @@ impl WallsJson {
         WallsJson {
             walls,
             wireframe: WireframeJson {
-                vertices: wf.vertices.iter().map(|v| [round(v[0], 5), round(v[1], 5), round(v[2], 5)]).collect(),
+                vertices: wf
+                    .vertices
+                    .iter()
+                    .map(|v| [round(v[0], 5), round(v[1], 5), round(v[2], 5)])
+                    .collect(),
                 edges: wf.edges.clone(),
             },
         }
@@ -116,17 +124,29 @@ pub fn wireframe_obj(wf: &Wireframe) -> String {
 /// Blue (below, away from the room) - white - red (proud, into the room).
 fn diverging(t: f64) -> Rgb<u8> {
     let t = t.clamp(-1.0, 1.0);
-    let (r, g, b) = if t < 0.0 { (1.0 + t, 1.0 + t, 1.0) } else { (1.0, 1.0 - t, 1.0 - t) };
+    let (r, g, b) = if t < 0.0 {
+        (1.0 + t, 1.0 + t, 1.0)
+    } else {
+        (1.0, 1.0 - t, 1.0 - t)
+    };
     Rgb([(r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8])
 }
 
 /// The deviation heat map of a wall (4 px per cell, v up); returns the image and the colour
 /// scale half-range in mm.
 pub fn heat_map(grid: &SurfaceGrid) -> (RgbImage, f64) {
-    let max = grid.deviation.iter().filter(|d| d.is_finite()).fold(0.0f64, |m, d| m.max(d.abs()));
+    let max = grid
+        .deviation
+        .iter()
+        .filter(|d| d.is_finite())
+        .fold(0.0f64, |m, d| m.max(d.abs()));
     let scale = (max * 1e3).max(2.0);
     let px = 4u32;
-    let mut img = RgbImage::from_pixel(grid.nu as u32 * px, grid.nv as u32 * px, Rgb([200, 200, 200]));
+    let mut img = RgbImage::from_pixel(
+        grid.nu as u32 * px,
+        grid.nv as u32 * px,
+        Rgb([200, 200, 200]),
+    );
     for iv in 0..grid.nv {
         for iu in 0..grid.nu {
             let d = grid.deviation[iv * grid.nu + iu];
@@ -161,20 +181,49 @@ fn draw_line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), c: Rgb<u8>) {
 
 /// Wireframe drawing: plan view (left) and an oblique view (right), 100 px per metre.
 pub fn wireframe_png(wf: &Wireframe) -> RgbImage {
-    let views: [&dyn Fn(&[f64; 3]) -> (f64, f64); 2] =
-        [&|v| (v[0], v[1]), &|v| (v[0] + 0.5 * v[1], v[2] + 0.35 * v[1])];
+    let views: [&dyn Fn(&[f64; 3]) -> (f64, f64); 2] = [&|v| (v[0], v[1]), &|v| {
+        (v[0] + 0.5 * v[1], v[2] + 0.35 * v[1])
+    }];
     let ppm = 100.0;
     let mut panels = Vec::new();
     for view in views {
         let pts: Vec<(f64, f64)> = wf.vertices.iter().map(view).collect();
-        let (x0, x1, y0, y1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY), |a, p| {
-            (a.0.min(p.0), a.1.max(p.0), a.2.min(p.1), a.3.max(p.1))
-        });
+        let (x0, x1, y0, y1) = pts.iter().fold(
+            (
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ),
+            |a, p| (a.0.min(p.0), a.1.max(p.0), a.2.min(p.1), a.3.max(p.1)),
+        );
         panels.push((pts, x0, x1, y0, y1));
     }
-    let w: f64 = panels.iter().map(|p| if p.1.is_finite() { (p.2 - p.1) * ppm + 40.0 } else { 40.0 }).sum();
-    let h: f64 = panels.iter().map(|p| if p.3.is_finite() { (p.4 - p.3) * ppm + 40.0 } else { 40.0 }).fold(40.0, f64::max);
-    let mut img = RgbImage::from_pixel(w.min(4000.0) as u32, h.min(4000.0) as u32, Rgb([255, 255, 255]));
+    let w: f64 = panels
+        .iter()
+        .map(|p| {
+            if p.1.is_finite() {
+                (p.2 - p.1) * ppm + 40.0
+            } else {
+                40.0
+            }
+        })
+        .sum();
+    let h: f64 = panels
+        .iter()
+        .map(|p| {
+            if p.3.is_finite() {
+                (p.4 - p.3) * ppm + 40.0
+            } else {
+                40.0
+            }
+        })
+        .fold(40.0, f64::max);
+    let mut img = RgbImage::from_pixel(
+        w.min(4000.0) as u32,
+        h.min(4000.0) as u32,
+        Rgb([255, 255, 255]),
+    );
     let mut offset = 0.0;
     for (pts, x0, x1, _y0, y1) in &panels {
         if !x0.is_finite() {
@@ -182,7 +231,12 @@ pub fn wireframe_png(wf: &Wireframe) -> RgbImage {
         }
         let map = |p: &(f64, f64)| (offset + 20.0 + (p.0 - x0) * ppm, 20.0 + (y1 - p.1) * ppm);
         for e in &wf.edges {
-            draw_line(&mut img, map(&pts[e[0]]), map(&pts[e[1]]), Rgb([20, 60, 160]));
+            draw_line(
+                &mut img,
+                map(&pts[e[0]]),
+                map(&pts[e[1]]),
+                Rgb([20, 60, 160]),
+            );
         }
         for p in pts {
             let (x, y) = map(p);
@@ -196,18 +250,28 @@ pub fn wireframe_png(wf: &Wireframe) -> RgbImage {
 
 /// Writes `walls.json`, `wireframe.obj`, `wireframe.png`, `heatmap_wall_NN.png` and
 /// `report.html` into `dir`; returns the paths written.
-pub fn write_all(dir: &Path, ins: &Inspection, source: &str, tolerance_mm: f64) -> std::io::Result<Vec<PathBuf>> {
+pub fn write_all(
+    dir: &Path,
+    ins: &Inspection,
+    source: &str,
+    tolerance_mm: f64,
+) -> std::io::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
     let mut written = Vec::new();
     let json = WallsJson::from_inspection(ins);
     let p = dir.join("walls.json");
-    std::fs::write(&p, serde_json::to_string_pretty(&json).map_err(std::io::Error::other)?)?;
+    std::fs::write(
+        &p,
+        serde_json::to_string_pretty(&json).map_err(std::io::Error::other)?,
+    )?;
     written.push(p);
     let p = dir.join("wireframe.obj");
     std::fs::write(&p, wireframe_obj(&ins.wireframe))?;
     written.push(p);
     let p = dir.join("wireframe.png");
-    wireframe_png(&ins.wireframe).save(&p).map_err(std::io::Error::other)?;
+    wireframe_png(&ins.wireframe)
+        .save(&p)
+        .map_err(std::io::Error::other)?;
     written.push(p);
     let mut scales = Vec::new();
     for (i, w) in ins.walls.iter().enumerate() {
@@ -227,8 +291,18 @@ fn opt(x: Option<f64>, digits: usize) -> String {
     x.map_or("–".into(), |v| format!("{v:.digits$}"))
 }
 
-fn report_html(ins: &Inspection, json: &WallsJson, scales: &[f64], source: &str, tolerance_mm: f64) -> String {
-    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+fn report_html(
+    ins: &Inspection,
+    json: &WallsJson,
+    scales: &[f64],
+    source: &str,
+    tolerance_mm: f64,
+) -> String {
+    let esc = |s: &str| {
+        s.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
     let mut h = String::new();
     let _ = write!(
         h,
@@ -260,9 +334,17 @@ fn report_html(ins: &Inspection, json: &WallsJson, scales: &[f64], source: &str,
     }
     h.push_str("</table>");
     if !ins.unseen_bim_walls.is_empty() {
-        let _ = write!(h, "<p>BIM walls not seen in the scan: {}</p>", esc(&ins.unseen_bim_walls.join(", ")));
+        let _ = write!(
+            h,
+            "<p>BIM walls not seen in the scan: {}</p>",
+            esc(&ins.unseen_bim_walls.join(", "))
+        );
     }
-    let _ = write!(h, "<p>Planes classified other (furniture, door reveals, ...): {}</p>", ins.other_planes);
+    let _ = write!(
+        h,
+        "<p>Planes classified other (furniture, door reveals, ...): {}</p>",
+        ins.other_planes
+    );
     h.push_str("<h2>Wireframe</h2><img src=\"wireframe.png\"><h2>Deviation from each wall's best-fit plane</h2>");
     for (i, s) in scales.iter().enumerate() {
         let _ = write!(h, "<p>Wall {i}: blue = recessed, red = proud, full colour = ±{s:.1} mm</p><img src=\"heatmap_wall_{i:02}.png\">");

@@ -16,7 +16,10 @@ impl Plane {
     /// The plane through `point` with `normal` (normalised here).
     pub fn from_point_normal(point: &Point3<f64>, normal: &Vector3<f64>) -> Self {
         let n = normal.normalize();
-        Self { normal: n, d: -n.dot(&point.coords) }
+        Self {
+            normal: n,
+            d: -n.dot(&point.coords),
+        }
     }
 
     /// Signed distance of `p` (positive on the normal's side).
@@ -26,7 +29,10 @@ impl Plane {
 
     /// The same plane with the normal reversed.
     pub fn flipped(&self) -> Self {
-        Self { normal: -self.normal, d: -self.d }
+        Self {
+            normal: -self.normal,
+            d: -self.d,
+        }
     }
 
     /// The orthogonal projection of `p` onto the plane.
@@ -44,13 +50,21 @@ impl Plane {
 
     /// Angle between the two normals in degrees (orientation matters).
     pub fn angle_deg(&self, other: &Plane) -> f64 {
-        self.normal.dot(&other.normal).clamp(-1.0, 1.0).acos().to_degrees()
+        self.normal
+            .dot(&other.normal)
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
     }
 }
 
 /// The point where three planes meet, or `None` when they are (nearly) dependent.
 pub fn intersect_three(a: &Plane, b: &Plane, c: &Plane) -> Option<Point3<f64>> {
-    let m = Matrix3::from_rows(&[a.normal.transpose(), b.normal.transpose(), c.normal.transpose()]);
+    let m = Matrix3::from_rows(&[
+        a.normal.transpose(),
+        b.normal.transpose(),
+        c.normal.transpose(),
+    ]);
     if m.determinant().abs() < 1e-6 {
         return None;
     }
@@ -71,7 +85,12 @@ pub struct Moments {
 impl Moments {
     /// Empty moments about `reference` (choose a point near the data).
     pub fn new(reference: Vector3<f64>) -> Self {
-        Self { reference, count: 0.0, sum: Vector3::zeros(), sum_sq: Matrix3::zeros() }
+        Self {
+            reference,
+            count: 0.0,
+            sum: Vector3::zeros(),
+            sum_sq: Matrix3::zeros(),
+        }
     }
 
     /// Adds one point with weight 1.
@@ -106,7 +125,10 @@ impl Moments {
         let eig = cov.symmetric_eigen();
         let mut order = [0usize, 1, 2];
         order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-        let (l0, l1) = (eig.eigenvalues[order[0]].max(0.0), eig.eigenvalues[order[1]].max(0.0));
+        let (l0, l1) = (
+            eig.eigenvalues[order[0]].max(0.0),
+            eig.eigenvalues[order[1]].max(0.0),
+        );
         if l1 <= 1e-18 {
             return None;
         }
@@ -157,8 +179,10 @@ pub fn fit_plane_robust(
     let mut keep: Vec<usize> = (0..points.len()).collect();
     let mut fit = fit_plane(points)?;
     for _ in 0..rounds {
-        let mut abs: Vec<f64> =
-            keep.iter().map(|&i| fit.plane.signed_distance(&points[i]).abs()).collect();
+        let mut abs: Vec<f64> = keep
+            .iter()
+            .map(|&i| fit.plane.signed_distance(&points[i]).abs())
+            .collect();
         if abs.is_empty() {
             return None;
         }
@@ -219,9 +243,18 @@ mod tests {
 
     #[test]
     fn three_planes_meet_at_a_corner() {
-        let a = Plane { normal: Vector3::x(), d: -1.0 };
-        let b = Plane { normal: Vector3::y(), d: -2.0 };
-        let c = Plane { normal: Vector3::z(), d: -3.0 };
+        let a = Plane {
+            normal: Vector3::x(),
+            d: -1.0,
+        };
+        let b = Plane {
+            normal: Vector3::y(),
+            d: -2.0,
+        };
+        let c = Plane {
+            normal: Vector3::z(),
+            d: -3.0,
+        };
         let p = intersect_three(&a, &b, &c).unwrap();
         assert!((p - Point3::new(1.0, 2.0, 3.0)).norm() < 1e-12);
         assert!(intersect_three(&a, &a, &c).is_none());

@@ -126,19 +126,41 @@ struct Region {
 }
 
 /// Extracts and classifies the planes of a room cloud.
-pub fn extract_planes(cloud: &PointCloud, params: &SegmentParams) -> Result<(Vec<ExtractedPlane>, SegmentTimings), Error> {
+pub fn extract_planes(
+    cloud: &PointCloud,
+    params: &SegmentParams,
+) -> Result<(Vec<ExtractedPlane>, SegmentTimings), Error> {
     let mut timings = SegmentTimings::default();
     let t = std::time::Instant::now();
-    let lod = voxel_downsample(cloud, &VoxelParams { size: Some(params.voxel), point_count: None })?.cloud;
+    let lod = voxel_downsample(
+        cloud,
+        &VoxelParams {
+            size: Some(params.voxel),
+            point_count: None,
+        },
+    )?
+    .cloud;
     timings.voxel_s = t.elapsed().as_secs_f64();
     timings.lod_points = lod.len();
     if lod.len() < params.min_region {
-        return Err(Error::TooFewPoints { stage: "voxel level of detail", points: lod.len(), needed: params.min_region });
+        return Err(Error::TooFewPoints {
+            stage: "voxel level of detail",
+            points: lod.len(),
+            needed: params.min_region,
+        });
     }
 
     let t = std::time::Instant::now();
     let index = KnnIndex::build(&lod.points)?;
-    let normals = estimate_normals(&lod.points, &index, &NormalParams { k: params.k, radius: None, viewpoint: None })?;
+    let normals = estimate_normals(
+        &lod.points,
+        &index,
+        &NormalParams {
+            k: params.k,
+            radius: None,
+            viewpoint: None,
+        },
+    )?;
     timings.normals_s = t.elapsed().as_secs_f64();
 
     let t = std::time::Instant::now();
@@ -163,7 +185,11 @@ pub fn extract_planes(cloud: &PointCloud, params: &SegmentParams) -> Result<(Vec
         .filter_map(|members| {
             let pts: Vec<Point3<f64>> = members.iter().map(|&i| lod64[i as usize]).collect();
             let (fit, _) = fit_plane_robust(&pts, 3.0, 0.005, 4)?;
-            Some(Region { members: members.clone(), plane: fit.plane, centroid: fit.centroid })
+            Some(Region {
+                members: members.clone(),
+                plane: fit.plane,
+                centroid: fit.centroid,
+            })
         })
         .collect();
     let merged = merge_coplanar(regions, &lod64, params);
@@ -178,7 +204,11 @@ pub fn extract_planes(cloud: &PointCloud, params: &SegmentParams) -> Result<(Vec
 }
 
 /// Union of regions whose planes agree in angle and offset (both ways).
-fn merge_coplanar(regions: Vec<Region>, lod: &[Point3<f64>], params: &SegmentParams) -> Vec<Region> {
+fn merge_coplanar(
+    regions: Vec<Region>,
+    lod: &[Point3<f64>],
+    params: &SegmentParams,
+) -> Vec<Region> {
     let n = regions.len();
     let mut parent: Vec<usize> = (0..n).collect();
     fn root(p: &mut [usize], mut i: usize) -> usize {
@@ -217,10 +247,17 @@ fn merge_coplanar(regions: Vec<Region>, lod: &[Point3<f64>], params: &SegmentPar
             if g.len() == 1 {
                 return slots[g[0]].take();
             }
-            let members: Vec<u32> = g.iter().flat_map(|&i| slots[i].take().map(|r| r.members).unwrap_or_default()).collect();
+            let members: Vec<u32> = g
+                .iter()
+                .flat_map(|&i| slots[i].take().map(|r| r.members).unwrap_or_default())
+                .collect();
             let pts: Vec<Point3<f64>> = members.iter().map(|&i| lod[i as usize]).collect();
             let (fit, _) = fit_plane_robust(&pts, 3.0, 0.005, 4)?;
-            Some(Region { members, plane: fit.plane, centroid: fit.centroid })
+            Some(Region {
+                members,
+                plane: fit.plane,
+                centroid: fit.centroid,
+            })
         })
         .collect()
 }
@@ -238,10 +275,19 @@ fn extent_of(frame: &WallFrame, members: &[u32], lod: &[Point3<f64>]) -> [f64; 4
         let k = ((v.len() - 1) as f64 * f).round() as usize;
         *v.select_nth_unstable_by(k, f64::total_cmp).1
     };
-    [q(&mut us, 0.005), q(&mut us, 0.995), q(&mut vs, 0.005), q(&mut vs, 0.995)]
+    [
+        q(&mut us, 0.005),
+        q(&mut us, 0.995),
+        q(&mut vs, 0.005),
+        q(&mut vs, 0.995),
+    ]
 }
 
-fn classify(regions: Vec<Region>, lod: &[Point3<f64>], params: &SegmentParams) -> Vec<ExtractedPlane> {
+fn classify(
+    regions: Vec<Region>,
+    lod: &[Point3<f64>],
+    params: &SegmentParams,
+) -> Vec<ExtractedPlane> {
     let sin_tol = params.orientation_tolerance_deg.to_radians().sin();
     let cos_tol = params.orientation_tolerance_deg.to_radians().cos();
     let z_median = {
@@ -265,13 +311,26 @@ fn classify(regions: Vec<Region>, lod: &[Point3<f64>], params: &SegmentParams) -
     let clear = match (floor_z, ceiling_z) {
         (Some(f), Some(c)) => c - f,
         _ => {
-            let (lo, hi) = lod.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.z), hi.max(p.z)));
+            let (lo, hi) = lod
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p.z), hi.max(p.z))
+                });
             hi - lo
         }
     };
-    let floor_members: Vec<Point3<f64>> =
-        floor.map(|i| regions[i].members.iter().step_by(7).map(|&k| lod[k as usize]).collect()).unwrap_or_default();
-    let cloud_centre = lod.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / lod.len().max(1) as f64;
+    let floor_members: Vec<Point3<f64>> = floor
+        .map(|i| {
+            regions[i]
+                .members
+                .iter()
+                .step_by(7)
+                .map(|&k| lod[k as usize])
+                .collect()
+        })
+        .unwrap_or_default();
+    let cloud_centre =
+        lod.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / lod.len().max(1) as f64;
 
     regions
         .into_iter()
@@ -300,18 +359,31 @@ fn classify(regions: Vec<Region>, lod: &[Point3<f64>], params: &SegmentParams) -
                 let frame = WallFrame::new(&plane, &r.centroid);
                 extent = extent_of(&frame, &r.members, lod);
                 let (width, height) = (extent[1] - extent[0], extent[3] - extent[2]);
-                if width < params.min_wall_width || height < params.min_wall_height_fraction * clear {
+                if width < params.min_wall_width || height < params.min_wall_height_fraction * clear
+                {
                     class = PlaneClass::Other;
                 }
             }
-            ExtractedPlane { class, plane, centroid: r.centroid, points: Vec::new(), lod_members: r.members, extent }
+            ExtractedPlane {
+                class,
+                plane,
+                centroid: r.centroid,
+                points: Vec::new(),
+                lod_members: r.members,
+                extent,
+            }
         })
         .collect()
 }
 
 /// The room is on the side of a wall where the floor is; the cloud centre decides when no
 /// floor was seen near the wall.
-fn orient_into_room(plane: Plane, centroid: &Point3<f64>, floor: &[Point3<f64>], centre: Vector3<f64>) -> Plane {
+fn orient_into_room(
+    plane: Plane,
+    centroid: &Point3<f64>,
+    floor: &[Point3<f64>],
+    centre: Vector3<f64>,
+) -> Plane {
     let frame = WallFrame::new(&plane, centroid);
     let mut votes = 0i64;
     for p in floor {
@@ -320,7 +392,11 @@ fn orient_into_room(plane: Plane, centroid: &Point3<f64>, floor: &[Point3<f64>],
             votes += if l.z > 0.0 { 1 } else { -1 };
         }
     }
-    let into = if votes != 0 { votes > 0 } else { plane.signed_distance(&Point3::from(centre)) > 0.0 };
+    let into = if votes != 0 {
+        votes > 0
+    } else {
+        plane.signed_distance(&Point3::from(centre)) > 0.0
+    };
     if into {
         plane
     } else {
@@ -331,9 +407,17 @@ fn orient_into_room(plane: Plane, centroid: &Point3<f64>, floor: &[Point3<f64>],
 /// Gives every full-resolution point to the wall, floor or ceiling that its nearest
 /// level-of-detail point belongs to, when it lies within the inlier band; wall points close
 /// to another wall, the floor or the ceiling are left out.
-fn assign_full_resolution(cloud: &PointCloud, lod: &PointCloud, index: &KnnIndex, planes: &mut [ExtractedPlane], params: &SegmentParams) {
+fn assign_full_resolution(
+    cloud: &PointCloud,
+    lod: &PointCloud,
+    index: &KnnIndex,
+    planes: &mut [ExtractedPlane],
+    params: &SegmentParams,
+) {
     let mut label = vec![u32::MAX; lod.len()];
-    let kept: Vec<usize> = (0..planes.len()).filter(|&i| planes[i].class != PlaneClass::Other).collect();
+    let kept: Vec<usize> = (0..planes.len())
+        .filter(|&i| planes[i].class != PlaneClass::Other)
+        .collect();
     for &pi in &kept {
         for &m in &planes[pi].lod_members {
             label[m as usize] = pi as u32;
@@ -347,14 +431,19 @@ fn assign_full_resolution(cloud: &PointCloud, lod: &PointCloud, index: &KnnIndex
             if p.class != PlaneClass::Wall {
                 return Vec::new();
             }
-            kept.iter().filter(|&&j| j != i).map(|&j| planes_ro[j].plane).collect()
+            kept.iter()
+                .filter(|&&j| j != i)
+                .map(|&j| planes_ro[j].plane)
+                .collect()
         })
         .collect();
     let assigned: Vec<u32> = cloud
         .points
         .par_iter()
         .map(|p| {
-            let Some(nb) = index.nearest_one(p) else { return u32::MAX };
+            let Some(nb) = index.nearest_one(p) else {
+                return u32::MAX;
+            };
             let l = label[nb.index as usize];
             if l == u32::MAX {
                 return u32::MAX;
@@ -364,7 +453,10 @@ fn assign_full_resolution(cloud: &PointCloud, lod: &PointCloud, index: &KnnIndex
             if plane.plane.signed_distance(&q).abs() > params.inlier_band {
                 return u32::MAX;
             }
-            if margins[l as usize].iter().any(|o| o.signed_distance(&q).abs() < params.edge_margin) {
+            if margins[l as usize]
+                .iter()
+                .any(|o| o.signed_distance(&q).abs() < params.edge_margin)
+            {
                 return u32::MAX;
             }
             l
@@ -383,16 +475,23 @@ fn assign_full_resolution(cloud: &PointCloud, lod: &PointCloud, index: &KnnIndex
 
 /// Robust TLS refit of every kept plane on its full-resolution points, keeping orientation.
 fn refit_on_full_resolution(cloud: &PointCloud, planes: &mut [ExtractedPlane]) {
-    planes.par_iter_mut().filter(|p| p.class != PlaneClass::Other && p.points.len() >= 3).for_each(|p| {
-        let pts: Vec<Point3<f64>> = p.points.iter().map(|&i| cloud.points[i as usize].cast()).collect();
-        if let Some((fit, keep)) = fit_plane_robust(&pts, 4.0, 0.02, 3) {
-            let mut plane = fit.plane;
-            if plane.normal.dot(&p.plane.normal) < 0.0 {
-                plane = plane.flipped();
+    planes
+        .par_iter_mut()
+        .filter(|p| p.class != PlaneClass::Other && p.points.len() >= 3)
+        .for_each(|p| {
+            let pts: Vec<Point3<f64>> = p
+                .points
+                .iter()
+                .map(|&i| cloud.points[i as usize].cast())
+                .collect();
+            if let Some((fit, keep)) = fit_plane_robust(&pts, 4.0, 0.02, 3) {
+                let mut plane = fit.plane;
+                if plane.normal.dot(&p.plane.normal) < 0.0 {
+                    plane = plane.flipped();
+                }
+                p.plane = plane;
+                p.centroid = fit.centroid;
+                p.points = keep.into_iter().map(|k| p.points[k]).collect();
             }
-            p.plane = plane;
-            p.centroid = fit.centroid;
-            p.points = keep.into_iter().map(|k| p.points[k]).collect();
-        }
-    });
+        });
 }

@@ -17,14 +17,27 @@ struct Run {
     faces: Vec<DesignFace>,
 }
 
-fn run(room: RoomSpec, stations: Vec<[f64; 3]>, points: usize, transform: Option<Isometry3<f64>>) -> Run {
+fn run(
+    room: RoomSpec,
+    stations: Vec<[f64; 3]>,
+    points: usize,
+    transform: Option<Isometry3<f64>>,
+) -> Run {
     let design = design_ifc(&room).expect("design IFC");
-    let (model, _warnings) = bimscan_bim::Model::from_bytes(design.text.as_bytes(), "design.ifc").expect("bim reads the design IFC");
+    let (model, _warnings) = bimscan_bim::Model::from_bytes(design.text.as_bytes(), "design.ifc")
+        .expect("bim reads the design IFC");
     let faces = DesignFace::from_model(&model, None);
-    assert!(faces.len() >= 2 * room.wall_count(), "{} faces for {} walls", faces.len(), room.wall_count());
+    assert!(
+        faces.len() >= 2 * room.wall_count(),
+        "{} faces for {} walls",
+        faces.len(),
+        room.wall_count()
+    );
     let step = ScanSpec::step_for_points(stations.len(), -60.0, points);
     let s = scan(&room, &ScanSpec::new(stations, step));
-    let visible: Vec<bool> = (0..room.wall_count()).map(|i| s.labels.iter().filter(|&&l| l == i as u32).count() > 20_000).collect();
+    let visible: Vec<bool> = (0..room.wall_count())
+        .map(|i| s.labels.iter().filter(|&&l| l == i as u32).count() > 20_000)
+        .collect();
     let mut cloud = s.cloud;
     let scan_to_map = match transform {
         Some(t) => {
@@ -38,7 +51,14 @@ fn run(room: RoomSpec, stations: Vec<[f64; 3]>, points: usize, transform: Option
         None => Isometry3::identity(),
     };
     let ins = inspect(&cloud, &faces, &scan_to_map, &InspectParams::default()).expect("inspection");
-    Run { room, ids: design.wall_ids, ins, visible, design_text: design.text, faces }
+    Run {
+        room,
+        ids: design.wall_ids,
+        ins,
+        visible,
+        design_text: design.text,
+        faces,
+    }
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -51,30 +71,61 @@ fn check(r: &Run, to_map: &Isometry3<f64>) -> Vec<f64> {
     let room = &r.room;
     // Every visible wall matched to its own GlobalId, exactly once; nothing else is a wall.
     for (i, id) in r.ids.iter().enumerate() {
-        let n = r.ins.walls.iter().filter(|w| w.bim_id.as_deref() == Some(id)).count();
+        let n = r
+            .ins
+            .walls
+            .iter()
+            .filter(|w| w.bim_id.as_deref() == Some(id))
+            .count();
         if r.visible[i] {
             assert_eq!(n, 1, "{}: wall {i} ({id}) matched {n} times", room.name);
         }
     }
     for (k, w) in r.ins.walls.iter().enumerate() {
-        assert!(w.bim_id.is_some(), "{}: inspected wall {k} has no BIM match: {:?}", room.name, w.plane);
+        assert!(
+            w.bim_id.is_some(),
+            "{}: inspected wall {k} has no BIM match: {:?}",
+            room.name,
+            w.plane
+        );
     }
     let mut flat_err = Vec::new();
     for w in &r.ins.walls {
-        let i = r.ids.iter().position(|id| Some(id) == w.bim_id.as_ref()).unwrap();
+        let i = r
+            .ids
+            .iter()
+            .position(|id| Some(id) == w.bim_id.as_ref())
+            .unwrap();
         let tag = format!("{} wall {i}", room.name);
         // Offset from design, positive into the room.
         let dev = w.deviation_mm.unwrap();
         let want = truth::wall_offset(room, i) * 1e3;
-        assert!((dev - want).abs() <= 1.0, "{tag}: offset {dev:.2} mm, true {want:.2} mm");
+        assert!(
+            (dev - want).abs() <= 1.0,
+            "{tag}: offset {dev:.2} mm, true {want:.2} mm"
+        );
         // Length between neighbour intersections and height at mid length.
         let len_true = truth::wall_length(room, i);
-        assert!(w.dims.ends.iter().all(|e| e.neighbour.is_some()), "{tag}: an end without neighbour");
-        assert!((w.dims.length_m - len_true).abs() <= 0.003, "{tag}: length {:.4} vs {len_true:.4}", w.dims.length_m);
+        assert!(
+            w.dims.ends.iter().all(|e| e.neighbour.is_some()),
+            "{tag}: an end without neighbour"
+        );
+        assert!(
+            (w.dims.length_m - len_true).abs() <= 0.003,
+            "{tag}: length {:.4} vs {len_true:.4}",
+            w.dims.length_m
+        );
         let h = w.dims.height_m.unwrap();
-        assert!((h - truth::clear_height(room)).abs() <= 0.003, "{tag}: height {h:.4}");
+        assert!(
+            (h - truth::clear_height(room)).abs() <= 0.003,
+            "{tag}: height {h:.4}"
+        );
         let tilt = w.dims.tilt_mm_per_m;
-        assert!((tilt - room.walls[i].tilt_mm_per_m).abs() <= 0.5, "{tag}: tilt {tilt:.2} mm/m vs {}", room.walls[i].tilt_mm_per_m);
+        assert!(
+            (tilt - room.walls[i].tilt_mm_per_m).abs() <= 0.5,
+            "{tag}: tilt {tilt:.2} mm/m vs {}",
+            room.walls[i].tilt_mm_per_m
+        );
         // Flatness: the same straightedge positions evaluated on the true surface.
         let g = &w.flatness.grid;
         let mut true_worst: f64 = 0.0;
@@ -89,7 +140,10 @@ fn check(r: &Run, to_map: &Isometry3<f64>) -> Vec<f64> {
             let (f, _) = truth::patch_flatness(room, i, &cells).unwrap();
             true_worst = true_worst.max(f * 1e3);
         }
-        let measured = w.flatness.flatness_mm.expect("a patch reached 75 % coverage");
+        let measured = w
+            .flatness
+            .flatness_mm
+            .expect("a patch reached 75 % coverage");
         flat_err.push((measured - true_worst).abs());
         eprintln!(
             "{tag}: flatness {measured:.2} (true {true_worst:.2}) mm, offset {dev:.2} (true {want:.2}) mm, length {:.4} (true {len_true:.4}), height {h:.4}, {} patches, {} points",
@@ -113,7 +167,12 @@ fn check(r: &Run, to_map: &Isometry3<f64>) -> Vec<f64> {
                 .iter()
                 .map(|v| (to_map * Point3::from(*v) - c).norm())
                 .fold(f64::INFINITY, f64::min);
-            assert!(best <= 0.005, "{}: corner {i} (ceiling {ceiling}) {:.1} mm from the wireframe", room.name, best * 1e3);
+            assert!(
+                best <= 0.005,
+                "{}: corner {i} (ceiling {ceiling}) {:.1} mm from the wireframe",
+                room.name,
+                best * 1e3
+            );
         }
     }
     flat_err
@@ -122,17 +181,41 @@ fn check(r: &Run, to_map: &Isometry3<f64>) -> Vec<f64> {
 #[test]
 fn known_answer_rooms_meet_the_acceptance_figures() {
     let mut errors = Vec::new();
-    let rect = run(sim::rectangular_room(), vec![[2.4, 2.1, 1.5]], 1_200_000, None);
+    let rect = run(
+        sim::rectangular_room(),
+        vec![[2.4, 2.1, 1.5]],
+        1_200_000,
+        None,
+    );
     errors.extend(check(&rect, &Isometry3::identity()));
-    let l = run(sim::l_shaped_room(), vec![[1.75, 1.75, 1.5], [5.3, 1.7, 1.5], [1.8, 4.8, 1.5]], 1_800_000, None);
+    let l = run(
+        sim::l_shaped_room(),
+        vec![[1.75, 1.75, 1.5], [5.3, 1.7, 1.5], [1.8, 4.8, 1.5]],
+        1_800_000,
+        None,
+    );
     errors.extend(check(&l, &Isometry3::identity()));
-    let t = Isometry3::from_parts(Translation3::new(12.0, -3.5, 0.4), UnitQuaternion::from_euler_angles(0.0, 0.0, 0.7));
-    let d = run(sim::diagonal_room(), vec![[2.0, 2.2, 1.5], [4.6, 1.4, 1.5]], 1_400_000, Some(t));
+    let t = Isometry3::from_parts(
+        Translation3::new(12.0, -3.5, 0.4),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, 0.7),
+    );
+    let d = run(
+        sim::diagonal_room(),
+        vec![[2.0, 2.2, 1.5], [4.6, 1.4, 1.5]],
+        1_400_000,
+        Some(t),
+    );
     errors.extend(check(&d, &t));
     let max = errors.iter().copied().fold(0.0, f64::max);
     let med = median(&mut errors.clone());
-    eprintln!("flatness error over {} walls: median {med:.3} mm, max {max:.3} mm", errors.len());
-    assert!(med <= 0.5 && max <= 1.5, "flatness error median {med:.3} max {max:.3}");
+    eprintln!(
+        "flatness error over {} walls: median {med:.3} mm, max {max:.3} mm",
+        errors.len()
+    );
+    assert!(
+        med <= 0.5 && max <= 1.5,
+        "flatness error median {med:.3} max {max:.3}"
+    );
 
     // The wall faces of the as-built IFC lie where the scan put them (IfcOpenShell).
     asbuilt_faces_in_ifcopenshell(&rect);
@@ -151,7 +234,10 @@ fn asbuilt_faces_in_ifcopenshell(r: &Run) {
     let (asbuilt, rep) = bimscan_bim::asbuilt::correct_walls(&r.design_text, &corrections).unwrap();
     assert!(rep.skipped.is_empty(), "{:?}", rep.skipped);
     let dir = tempfile::tempdir().unwrap();
-    let (design_path, asbuilt_path) = (dir.path().join("design.ifc"), dir.path().join("asbuilt.ifc"));
+    let (design_path, asbuilt_path) = (
+        dir.path().join("design.ifc"),
+        dir.path().join("asbuilt.ifc"),
+    );
     std::fs::write(&design_path, &r.design_text).unwrap();
     std::fs::write(&asbuilt_path, &asbuilt).unwrap();
     // Expected: the matched face (design normal) passes through the measured mid point.
@@ -201,15 +287,28 @@ print(json.dumps(out))
         .args(["-c", script, design_path.to_str().unwrap(), asbuilt_path.to_str().unwrap(), &serde_json::to_string(&checks).unwrap()])
         .output()
         .unwrap_or_else(|e| panic!("IfcOpenShell peer {} not runnable ({e}); create the venv from tests/requirements.txt or set BIMSCAN_PYTHON", py.display()));
-    assert!(o.status.success(), "IfcOpenShell check failed: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "IfcOpenShell check failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     for (k, c) in checks.iter().enumerate() {
         let after = v["asbuilt"][k].as_f64().expect("as-built face found");
-        assert!(after <= 0.002, "as-built face of {} is {:.2} mm from the scan", c["guid"], after * 1e3);
+        assert!(
+            after <= 0.002,
+            "as-built face of {} is {:.2} mm from the scan",
+            c["guid"],
+            after * 1e3
+        );
         let before = v["design"][k].as_f64().expect("design face found");
         let offset = c["offset_mm"].as_f64().unwrap().abs();
         // The check can fail: the design face is off by the measured offset.
-        assert!((before * 1e3 - offset).abs() < 0.5, "design face {:.2} mm vs offset {offset:.2}", before * 1e3);
+        assert!(
+            (before * 1e3 - offset).abs() < 0.5,
+            "design face {:.2} mm vs offset {offset:.2}",
+            before * 1e3
+        );
     }
     let _ = Vector3::<f64>::zeros();
 }

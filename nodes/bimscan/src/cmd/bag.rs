@@ -66,7 +66,12 @@ fn info(a: &InfoArgs) -> anyhow::Result<()> {
         println!("Note: the bag is truncated (e.g. its writer was killed); everything before the cut is readable, `bimscan bag convert` rewrites it with a full index.");
     }
     if info.has_errors() {
-        let first = info.problems.iter().find(|p| p.is_error()).map(ToString::to_string).unwrap_or_default();
+        let first = info
+            .problems
+            .iter()
+            .find(|p| p.is_error())
+            .map(ToString::to_string)
+            .unwrap_or_default();
         anyhow::bail!("{}: {first}", a.path.display());
     }
     Ok(())
@@ -76,17 +81,28 @@ fn convert(a: &ConvertArgs) -> anyhow::Result<()> {
     let compression: Compression = a.compression.parse()?;
     let opts = ConvertOptions {
         topics: (!a.topics.is_empty()).then(|| a.topics.iter().cloned().collect()),
-        writer: WriterOptions { compression, ..WriterOptions::default() },
+        writer: WriterOptions {
+            compression,
+            ..WriterOptions::default()
+        },
     };
     let report = bimscan_bag::convert(&a.input, &a.output, &opts)
         .with_context(|| format!("converting {} to {}", a.input.display(), a.output.display()))?;
     for p in &report.input_problems {
-        eprintln!("input {}: {p}", if p.is_error() { "error" } else { "warning" });
+        eprintln!(
+            "input {}: {p}",
+            if p.is_error() { "error" } else { "warning" }
+        );
     }
     if let Some(e) = &report.stopped_by {
         eprintln!("input ended early: {e}");
     }
-    println!("wrote {} messages on {} topics to {} ({compression})", report.message_count, report.topic_counts.len(), a.output.display());
+    println!(
+        "wrote {} messages on {} topics to {} ({compression})",
+        report.message_count,
+        report.topic_counts.len(),
+        a.output.display()
+    );
     for (t, n) in &report.topic_counts {
         println!("  {t}: {n}");
     }

@@ -14,10 +14,12 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use anyhow::{bail, Context};
 use bimscan_bag::qos as bagqos;
 use bimscan_bag::{BagReader, BagWriter, MessageFilter, WriterOptions};
+use bimscan_runtime::qos_types::{
+    Durability, History, QosProfile as DdsQos, Reliability, WhenFull,
+};
 use bimscan_runtime::rawtopic::{graph_topics, RawReader, RawSample, RawWriter};
 use bimscan_runtime::shutdown::{shutdown_requested, sleep_unless_shutdown};
 use bimscan_runtime::{Node, NodeBuilder, Qos, RosArgs};
-use bimscan_runtime::qos_types::{Durability, History, QosProfile as DdsQos, Reliability, WhenFull};
 
 /// Arguments of `bimscan bag record`.
 #[derive(Debug, clap::Args)]
@@ -67,7 +69,10 @@ pub struct PlayArgs {
 }
 
 fn now_ns() -> u64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
 }
 
 fn to_bag_qos(q: &DdsQos) -> bagqos::QosProfile {
@@ -96,15 +101,31 @@ fn to_bag_qos(q: &DdsQos) -> bagqos::QosProfile {
 /// The QoS to play a recorded topic with: reliable and transient local when any recorded
 /// publisher was (a latched topic stays latched), the largest depth.
 fn play_qos(profiles: &[bagqos::QosProfile]) -> DdsQos {
-    let reliable = profiles.is_empty() || profiles.iter().any(|p| p.reliability != bagqos::Reliability::BestEffort);
-    let latched = profiles.iter().any(|p| p.durability == bagqos::Durability::TransientLocal);
-    let depth = profiles.iter().map(|p| p.depth as usize).max().unwrap_or(10).max(1);
+    let reliable = profiles.is_empty()
+        || profiles
+            .iter()
+            .any(|p| p.reliability != bagqos::Reliability::BestEffort);
+    let latched = profiles
+        .iter()
+        .any(|p| p.durability == bagqos::Durability::TransientLocal);
+    let depth = profiles
+        .iter()
+        .map(|p| p.depth as usize)
+        .max()
+        .unwrap_or(10)
+        .max(1);
     let base = if reliable { Qos::DEFAULT } else { Qos::SENSOR };
     let mut q = base;
-    q.durability = if latched { Durability::TransientLocal } else { Durability::Volatile };
+    q.durability = if latched {
+        Durability::TransientLocal
+    } else {
+        Durability::Volatile
+    };
     q.history = History::KeepLast { depth };
     if reliable {
-        q.reliability = Reliability::Reliable { when_full: WhenFull::Block };
+        q.reliability = Reliability::Reliable {
+            when_full: WhenFull::Block,
+        };
     }
     q
 }
@@ -112,16 +133,31 @@ fn play_qos(profiles: &[bagqos::QosProfile]) -> DdsQos {
 /// What a recorder subscription asks for: what the publishers offer (reliable only when all
 /// offer it, transient local when any does), deep enough not to lose bursts.
 fn record_qos(offered: &[DdsQos]) -> DdsQos {
-    let all_reliable = offered.iter().all(|q| matches!(q.reliability, Reliability::Reliable { .. }));
-    let any_latched = offered.iter().any(|q| q.durability == Durability::TransientLocal);
-    let mut q = if all_reliable { Qos::DEFAULT } else { Qos::SENSOR };
-    q.durability = if any_latched { Durability::TransientLocal } else { Durability::Volatile };
+    let all_reliable = offered
+        .iter()
+        .all(|q| matches!(q.reliability, Reliability::Reliable { .. }));
+    let any_latched = offered
+        .iter()
+        .any(|q| q.durability == Durability::TransientLocal);
+    let mut q = if all_reliable {
+        Qos::DEFAULT
+    } else {
+        Qos::SENSOR
+    };
+    q.durability = if any_latched {
+        Durability::TransientLocal
+    } else {
+        Durability::Volatile
+    };
     q.history = History::KeepLast { depth: 1000 };
     q
 }
 
 fn make_node(name: &str) -> anyhow::Result<Node> {
-    Ok(NodeBuilder::new(name).args(RosArgs::default()).parameter_services(false).build()?)
+    Ok(NodeBuilder::new(name)
+        .args(RosArgs::default())
+        .parameter_services(false)
+        .build()?)
 }
 
 /// Runs `bimscan bag record`.
@@ -145,7 +181,11 @@ pub fn record(args: RecordArgs) -> anyhow::Result<()> {
     let mut count = 0u64;
     tracing::info!("recording into {}", args.output.display());
     loop {
-        if shutdown_requested() || args.duration.is_some_and(|d| started.elapsed().as_secs_f64() >= d) {
+        if shutdown_requested()
+            || args
+                .duration
+                .is_some_and(|d| started.elapsed().as_secs_f64() >= d)
+        {
             break;
         }
         if last_scan.elapsed() >= Duration::from_millis(100) {
@@ -155,19 +195,33 @@ pub fn record(args: RecordArgs) -> anyhow::Result<()> {
                     continue;
                 }
                 let hidden = t.name == "/rosout" || t.name == "/parameter_events";
-                let take = if args.all { !hidden || args.include_hidden } else { wanted.contains(&t.name) };
+                let take = if args.all {
+                    !hidden || args.include_hidden
+                } else {
+                    wanted.contains(&t.name)
+                };
                 if !take {
                     continue;
                 }
                 if bimscan_msgs::type_info(&t.type_name).is_none() {
-                    tracing::warn!("not recording {}: type {} unknown to bimscan-msgs", t.name, t.type_name);
+                    tracing::warn!(
+                        "not recording {}: type {} unknown to bimscan-msgs",
+                        t.name,
+                        t.type_name
+                    );
                     skipped.insert(t.name.clone());
                     continue;
                 }
                 let offered: Vec<bagqos::QosProfile> = t.offered.iter().map(to_bag_qos).collect();
                 writer.add_topic(&t.name, &t.type_name, &bagqos::to_yaml(&offered))?;
-                let reader = RawReader::new(&node, &t.name, &t.dds_type_name, &record_qos(&t.offered))?;
-                tracing::info!("recording {} [{}] ({} publisher(s))", t.name, t.type_name, t.offered.len());
+                let reader =
+                    RawReader::new(&node, &t.name, &t.dds_type_name, &record_qos(&t.offered))?;
+                tracing::info!(
+                    "recording {} [{}] ({} publisher(s))",
+                    t.name,
+                    t.type_name,
+                    t.offered.len()
+                );
                 readers.insert(t.name.clone(), reader);
             }
         }
@@ -201,12 +255,17 @@ pub fn play(args: PlayArgs) -> anyhow::Result<()> {
     if !(args.rate.is_finite() && args.rate > 0.0 && args.rate <= 1000.0) {
         bail!("--rate must be in (0, 1000], got {}", args.rate);
     }
-    for (what, v) in [("--start-offset", args.start_offset), ("--linger", args.linger), ("--wait-for-subscribers", args.wait_for_subscribers)] {
+    for (what, v) in [
+        ("--start-offset", args.start_offset),
+        ("--linger", args.linger),
+        ("--wait-for-subscribers", args.wait_for_subscribers),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
             bail!("{what} must be non-negative seconds, got {v}");
         }
     }
-    let reader = BagReader::open(&args.bag).with_context(|| format!("opening {}", args.bag.display()))?;
+    let reader =
+        BagReader::open(&args.bag).with_context(|| format!("opening {}", args.bag.display()))?;
     let topics = reader.topics();
     let chosen: Vec<_> = topics
         .iter()
@@ -214,7 +273,10 @@ pub fn play(args: PlayArgs) -> anyhow::Result<()> {
         .collect();
     for want in &args.topics {
         if !topics.iter().any(|t| &t.name == want) {
-            bail!("topic {want} is not in the bag (it has {:?})", topics.iter().map(|t| &t.name).collect::<Vec<_>>());
+            bail!(
+                "topic {want} is not in the bag (it has {:?})",
+                topics.iter().map(|t| &t.name).collect::<Vec<_>>()
+            );
         }
     }
     let (start, _end) = reader.time_range().context("the bag has no messages")?;
@@ -227,7 +289,12 @@ pub fn play(args: PlayArgs) -> anyhow::Result<()> {
             .type_name
             .split_once("/msg/")
             .map(|(pkg, name)| format!("{pkg}::msg::dds_::{name}_"))
-            .with_context(|| format!("topic {}: type {} is not a message type", t.name, t.type_name))?;
+            .with_context(|| {
+                format!(
+                    "topic {}: type {} is not a message type",
+                    t.name, t.type_name
+                )
+            })?;
         writers.insert(t.name.clone(), RawWriter::new(&node, &t.name, &dds, &qos)?);
     }
     let clock = if args.clock {
@@ -253,7 +320,8 @@ pub fn play(args: PlayArgs) -> anyhow::Result<()> {
         let t0 = Instant::now();
         for m in reader.messages(filter.clone())? {
             let m = m?;
-            let due = Duration::from_secs_f64(m.log_time.saturating_sub(first) as f64 * 1e-9 / args.rate);
+            let due =
+                Duration::from_secs_f64(m.log_time.saturating_sub(first) as f64 * 1e-9 / args.rate);
             let wait = due.saturating_sub(t0.elapsed());
             if !wait.is_zero() && !sleep_unless_shutdown(wait) {
                 break;

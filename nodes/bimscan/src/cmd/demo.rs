@@ -39,7 +39,11 @@ struct Step {
     seconds: f64,
 }
 
-fn run_step(steps: &mut Vec<Step>, name: &'static str, args: &[&dyn AsRef<std::ffi::OsStr>]) -> anyhow::Result<()> {
+fn run_step(
+    steps: &mut Vec<Step>,
+    name: &'static str,
+    args: &[&dyn AsRef<std::ffi::OsStr>],
+) -> anyhow::Result<()> {
     let exe = std::env::current_exe().context("locating the bimscan executable")?;
     let started = Instant::now();
     println!("\n== demo: bimscan {name}");
@@ -49,7 +53,10 @@ fn run_step(steps: &mut Vec<Step>, name: &'static str, args: &[&dyn AsRef<std::f
         .status()
         .with_context(|| format!("starting bimscan {name}"))?;
     anyhow::ensure!(status.success(), "bimscan {name} failed ({status})");
-    steps.push(Step { name, seconds: started.elapsed().as_secs_f64() });
+    steps.push(Step {
+        name,
+        seconds: started.elapsed().as_secs_f64(),
+    });
     Ok(())
 }
 
@@ -60,16 +67,21 @@ fn storey_dir(map_dir: &Path) -> anyhow::Result<PathBuf> {
         .filter(|p| p.join("map.yaml").exists())
         .collect();
     dirs.sort();
-    dirs.into_iter().next().with_context(|| format!("{}: no storey map was written", map_dir.display()))
+    dirs.into_iter()
+        .next()
+        .with_context(|| format!("{}: no storey map was written", map_dir.display()))
 }
 
 /// Runs `bimscan demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let site_text = match &args.site {
-        Some(p) => std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+        Some(p) => {
+            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
+        }
         None => DEFAULT_SITE.to_string(),
     };
-    let plan: FloorPlan = serde_yaml::from_str(&site_text).context("the site description is not a valid floor plan")?;
+    let plan: FloorPlan = serde_yaml::from_str(&site_text)
+        .context("the site description is not a valid floor plan")?;
     if let Some(path) = &args.write_site {
         let (text, _) = write_floorplan(&plan, Variant::Design)?;
         std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
@@ -88,14 +100,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     std::fs::write(&design, write_floorplan(&plan, Variant::Design)?.0)?;
     std::fs::write(&truth, write_floorplan(&plan, Variant::AsBuilt)?.0)?;
     std::fs::write(&world, DEFAULT_WORLD)?;
-    println!("demo: site {} ({} walls, {} doors, {} pipes)", plan.name, plan.walls.len(), plan.doors.len(), plan.pipes.len());
+    println!(
+        "demo: site {} ({} walls, {} doors, {} pipes)",
+        plan.name,
+        plan.walls.len(),
+        plan.doors.len(),
+        plan.pipes.len()
+    );
 
     let map_dir = out.join("map");
     run_step(&mut steps, "map", &[&design, &"-o", &map_dir])?;
     let storey = storey_dir(&map_dir)?;
     let (map_yaml, bim_json) = (storey.join("map.yaml"), storey.join("bim.json"));
     let plan_dir = out.join("plan");
-    run_step(&mut steps, "plan", &[&map_yaml, &"--bim", &bim_json, &"--start", &"1.0,5.0", &"-o", &plan_dir])?;
+    run_step(
+        &mut steps,
+        "plan",
+        &[
+            &map_yaml, &"--bim", &bim_json, &"--start", &"1.0,5.0", &"-o", &plan_dir,
+        ],
+    )?;
 
     let stations_json = plan_dir.join("stations.json");
 
@@ -104,13 +128,32 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     run_step(
         &mut steps,
         "scan",
-        &[&"--stations", &stations_json, &"--ifc", &truth, &"--world", &world, &"--resolution", &resolution, &"-o", &scans],
+        &[
+            &"--stations",
+            &stations_json,
+            &"--ifc",
+            &truth,
+            &"--world",
+            &world,
+            &"--resolution",
+            &resolution,
+            &"-o",
+            &scans,
+        ],
     )?;
     let merged = out.join("merged");
-    run_step(&mut steps, "merge", &[&scans, &"--voxel", &"0.004", &"-o", &merged])?;
+    run_step(
+        &mut steps,
+        "merge",
+        &[&scans, &"--voxel", &"0.004", &"-o", &merged],
+    )?;
     let site_cloud = merged.join("site.ply");
     let walls_dir = out.join("walls");
-    run_step(&mut steps, "walls", &[&site_cloud, &"--bim", &design, &"-o", &walls_dir])?;
+    run_step(
+        &mut steps,
+        "walls",
+        &[&site_cloud, &"--bim", &design, &"-o", &walls_dir],
+    )?;
     let pipes_dir = out.join("pipes");
     run_step(&mut steps, "pipes", &[&site_cloud, &"-o", &pipes_dir])?;
 
@@ -121,9 +164,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "steps": steps.iter().map(|s| serde_json::json!({"step": s.name, "seconds": s.seconds})).collect::<Vec<_>>(),
         "stations": super::scan::read_stations(&stations_json)?.len(),
     });
-    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
+    std::fs::write(
+        out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )?;
     std::fs::write(out.join("index.html"), index_html(out, &summary))?;
-    println!("\ndemo: done in {:.1} s; open {}", started.elapsed().as_secs_f64(), out.join("index.html").display());
+    println!(
+        "\ndemo: done in {:.1} s; open {}",
+        started.elapsed().as_secs_f64(),
+        out.join("index.html").display()
+    );
     Ok(())
 }
 
@@ -139,7 +189,10 @@ fn index_html(out: &Path, summary: &serde_json::Value) -> String {
     for (rel, label) in [
         ("map", "IFC to occupancy map (map/)"),
         ("plan/plan.png", "first station plan"),
-        ("obstacles/map_updated.png", "map updated from the lidar drive"),
+        (
+            "obstacles/map_updated.png",
+            "map updated from the lidar drive",
+        ),
         ("obstacles/gate.csv", "wall-hit-ratio gate per scan"),
         ("replan/plan.png", "re-planned stations"),
         ("scans/index.json", "persisted station scans"),

@@ -35,6 +35,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if outcome.failures.is_empty() {
         Ok(())
     } else {
-        anyhow::bail!("launch ended ({}) with failed nodes: {:?}", outcome.reason, outcome.failures)
+        anyhow::bail!(
+            "launch ended ({}) with failed nodes: {:?}",
+            outcome.reason,
+            outcome.failures
+        )
     }
 }

@@ -27,17 +27,24 @@ pub struct Args {
 /// Merges the store; returns the path of the merged cloud.
 pub fn merge_store(args: &Args) -> anyhow::Result<PathBuf> {
     let mut params: MergeParams = match &args.params {
-        Some(p) => serde_yaml::from_str(&std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?)
-            .with_context(|| format!("{}: invalid merge parameters", p.display()))?,
+        Some(p) => serde_yaml::from_str(
+            &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+        )
+        .with_context(|| format!("{}: invalid merge parameters", p.display()))?,
         None => MergeParams::default(),
     };
     params.output_voxel_m = args.voxel;
     let store = ScanStore::open(&args.store)?;
     let records = store.records()?;
-    anyhow::ensure!(!records.is_empty(), "{}: the scan store holds no stations", args.store.display());
+    anyhow::ensure!(
+        !records.is_empty(),
+        "{}: the scan store holds no stations",
+        args.store.display()
+    );
     let mut stations = Vec::with_capacity(records.len());
     for r in &records {
-        let (cloud, report) = read_cloud(&r.uri).with_context(|| format!("station {}: reading {}", r.station_id, r.uri))?;
+        let (cloud, report) = read_cloud(&r.uri)
+            .with_context(|| format!("station {}: reading {}", r.station_id, r.uri))?;
         anyhow::ensure!(
             cloud.len() as u64 == r.point_count,
             "station {}: {} holds {} points, the record says {} ({report:?})",
@@ -46,13 +53,19 @@ pub fn merge_store(args: &Args) -> anyhow::Result<PathBuf> {
             cloud.len(),
             r.point_count
         );
-        stations.push(StationCloud { id: r.station_id.clone(), cloud, prior: r.isometry() });
+        stations.push(StationCloud {
+            id: r.station_id.clone(),
+            cloud,
+            prior: r.isometry(),
+        });
     }
     let started = std::time::Instant::now();
     let result = merge_stations(&stations, &params)?;
-    std::fs::create_dir_all(&args.output).with_context(|| format!("creating {}", args.output.display()))?;
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("creating {}", args.output.display()))?;
     let ply = args.output.join("site.ply");
-    write_ply(&ply, &result.cloud, &PlyWriteOptions::default()).with_context(|| format!("writing {}", ply.display()))?;
+    write_ply(&ply, &result.cloud, &PlyWriteOptions::default())
+        .with_context(|| format!("writing {}", ply.display()))?;
     let report = serde_json::json!({
         "frame": "map",
         "cloud": ply.to_string_lossy(),
@@ -60,7 +73,10 @@ pub fn merge_store(args: &Args) -> anyhow::Result<PathBuf> {
         "seconds": started.elapsed().as_secs_f64(),
         "stations": result.stations,
     });
-    std::fs::write(args.output.join("merge.json"), serde_json::to_string_pretty(&report)?)?;
+    std::fs::write(
+        args.output.join("merge.json"),
+        serde_json::to_string_pretty(&report)?,
+    )?;
     for s in &result.stations {
         println!(
             "merge: {} corrected by {:.1} mm / {:.3} deg, overlap {:.0} %, rms {:.1} mm{}",
@@ -69,10 +85,18 @@ pub fn merge_store(args: &Args) -> anyhow::Result<PathBuf> {
             s.correction_deg,
             s.overlap * 100.0,
             s.rms_mm,
-            s.note.as_deref().map(|n| format!(" ({n})")).unwrap_or_default()
+            s.note
+                .as_deref()
+                .map(|n| format!(" ({n})"))
+                .unwrap_or_default()
         );
     }
-    println!("merge: {} points -> {} in {:.1} s", result.cloud.len(), ply.display(), started.elapsed().as_secs_f64());
+    println!(
+        "merge: {} points -> {} in {:.1} s",
+        result.cloud.len(),
+        ply.display(),
+        started.elapsed().as_secs_f64()
+    );
     Ok(ply)
 }
 

@@ -40,7 +40,8 @@ pub struct Args {
 
 /// Runs `bimscan pipes`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (_, pipeline) = load_pipeline(&args.pipeline, &args.params).with_context(|| format!("pipeline {}", args.pipeline))?;
+    let (_, pipeline) = load_pipeline(&args.pipeline, &args.params)
+        .with_context(|| format!("pipeline {}", args.pipeline))?;
     let from = args.from.as_deref().map(Component::parse).transpose()?;
     let to = args.to.as_deref().map(Component::parse).transpose()?;
     let opts = RunOptions {
@@ -51,7 +52,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         progress: !args.quiet && std::io::stderr().is_terminal(),
         report: !args.no_report,
     };
-    let out = run_pipeline(&pipeline, &opts).with_context(|| format!("pipes on {}", args.cloud.display()))?;
+    let out = run_pipeline(&pipeline, &opts)
+        .with_context(|| format!("pipes on {}", args.cloud.display()))?;
     let total: f64 = out.timings.iter().map(|t| t.seconds).sum();
     eprintln!(
         "bimscan pipes: {} points, {} pipes, {} elbows in {:.2} s -> {}",

@@ -9,8 +9,8 @@ use std::sync::Arc;
 use anyhow::Context;
 use bimscan_bim::{ElementKind, Model};
 use bimscan_scan_station::{
-    run_station, scanner_pose, NoiseModel, ScanSettings, ScanStore, Scene, SimulatedFaro, StationRecord,
-    StationRequest, WorkflowOptions,
+    run_station, scanner_pose, NoiseModel, ScanSettings, ScanStore, Scene, SimulatedFaro,
+    StationRecord, StationRequest, WorkflowOptions,
 };
 use nalgebra::{Isometry3, Point3, Vector3};
 
@@ -69,14 +69,20 @@ pub struct PlannedStation {
 
 /// Reads the stations of a `stations.json`, in tour order.
 pub fn read_stations(path: &std::path::Path) -> anyhow::Result<Vec<PlannedStation>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let json: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
-    let list = json["stations"].as_array().with_context(|| format!("{}: no \"stations\" array", path.display()))?;
+    let list = json["stations"]
+        .as_array()
+        .with_context(|| format!("{}: no \"stations\" array", path.display()))?;
     let mut out = Vec::with_capacity(list.len());
     for (k, s) in list.iter().enumerate() {
         let num = |key: &str| {
-            s[key].as_f64().filter(|v| v.is_finite()).with_context(|| format!("station {k}: \"{key}\" is not a number"))
+            s[key]
+                .as_f64()
+                .filter(|v| v.is_finite())
+                .with_context(|| format!("station {k}: \"{key}\" is not a number"))
         };
         let id = match &s["id"] {
             serde_json::Value::String(v) => v.clone(),
@@ -106,16 +112,24 @@ fn prism(outline: &[[f64; 2]], height: f64) -> Vec<[Point3<f64>; 3]> {
         tris.push([p(a, 0.0), p(b, height), p(a, height)]);
     }
     for k in 1..n - 1 {
-        tris.push([p(outline[0], height), p(outline[k], height), p(outline[k + 1], height)]);
+        tris.push([
+            p(outline[0], height),
+            p(outline[k], height),
+            p(outline[k + 1], height),
+        ]);
     }
     tris
 }
 
 /// Obstacle triangles from a sim_base world file (`obstacles:` boxes and cylinders).
-pub fn world_obstacles(path: &std::path::Path, height: f64) -> anyhow::Result<Vec<[Point3<f64>; 3]>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let spec: bimscan_sim_base::WorldSpec =
-        serde_yaml::from_str(&text).with_context(|| format!("{} is not a sim_base world", path.display()))?;
+pub fn world_obstacles(
+    path: &std::path::Path,
+    height: f64,
+) -> anyhow::Result<Vec<[Point3<f64>; 3]>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let spec: bimscan_sim_base::WorldSpec = serde_yaml::from_str(&text)
+        .with_context(|| format!("{} is not a sim_base world", path.display()))?;
     let mut tris = Vec::new();
     for shape in &spec.obstacles {
         let outline: Vec<[f64; 2]> = match *shape {
@@ -145,10 +159,26 @@ pub fn world_obstacles(path: &std::path::Path, height: f64) -> anyhow::Result<Ve
 /// left out: doors stand open during a scan) plus the obstacles.
 pub fn building_scene(model: &Model, extra: Vec<[Point3<f64>; 3]>) -> anyhow::Result<Scene> {
     use ElementKind::*;
-    let kinds = [Wall, CurtainWall, Column, Slab, Window, Stair, Railing, Pipe, PipeFitting, Part, Other];
+    let kinds = [
+        Wall,
+        CurtainWall,
+        Column,
+        Slab,
+        Window,
+        Stair,
+        Railing,
+        Pipe,
+        PipeFitting,
+        Part,
+        Other,
+    ];
     let mut tris = extra;
     for e in model.meshes(&kinds) {
-        tris.extend(e.mesh.triangle_soup().map(|t| t.map(|v| Point3::new(v[0], v[1], v[2]))));
+        tris.extend(
+            e.mesh
+                .triangle_soup()
+                .map(|t| t.map(|v| Point3::new(v[0], v[1], v[2]))),
+        );
     }
     Scene::from_triangles(&tris).context("building the scan scene")
 }
@@ -156,11 +186,15 @@ pub fn building_scene(model: &Model, extra: Vec<[Point3<f64>; 3]>) -> anyhow::Re
 /// Gaussian-ish deterministic perturbation of a pose: the robot's localization error.
 fn perturb(pose: Isometry3<f64>, sigma_m: f64, seed: u64, k: usize) -> Isometry3<f64> {
     // A small LCG keeps this free of extra dependencies; three uniforms summed approximate a normal.
-    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407 ^ k as u64);
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407 ^ k as u64);
     let mut unit = || {
         let mut acc = 0.0;
         for _ in 0..3 {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             acc += (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
         }
         acc * 2.0
@@ -172,17 +206,30 @@ fn perturb(pose: Isometry3<f64>, sigma_m: f64, seed: u64, k: usize) -> Isometry3
 /// Scans every planned station; returns the records with the poses the robot believed.
 pub fn scan_all(args: &Args) -> anyhow::Result<Vec<StationRecord>> {
     let stations = read_stations(&args.stations)?;
-    anyhow::ensure!(!stations.is_empty(), "{}: the plan has no stations", args.stations.display());
-    let (model, warnings) = Model::open(&args.ifc).with_context(|| format!("reading {}", args.ifc.display()))?;
+    anyhow::ensure!(
+        !stations.is_empty(),
+        "{}: the plan has no stations",
+        args.stations.display()
+    );
+    let (model, warnings) =
+        Model::open(&args.ifc).with_context(|| format!("reading {}", args.ifc.display()))?;
     if !warnings.is_empty() {
-        eprintln!("scan: {} warnings while reading {}", warnings.len(), args.ifc.display());
+        eprintln!(
+            "scan: {} warnings while reading {}",
+            warnings.len(),
+            args.ifc.display()
+        );
     }
     let obstacles = match &args.world {
         Some(w) => world_obstacles(w, args.obstacle_height)?,
         None => Vec::new(),
     };
     let scene = Arc::new(building_scene(&model, obstacles)?);
-    let settings = ScanSettings { resolution: args.resolution, quality: args.quality, ..Default::default() };
+    let settings = ScanSettings {
+        resolution: args.resolution,
+        quality: args.quality,
+        ..Default::default()
+    };
     settings.validate()?;
     anyhow::ensure!(
         args.pose_error_cm.is_finite() && (0.0..=50.0).contains(&args.pose_error_cm),
@@ -190,7 +237,12 @@ pub fn scan_all(args: &Args) -> anyhow::Result<Vec<StationRecord>> {
         args.pose_error_cm
     );
     let store = ScanStore::open(&args.output)?;
-    let mut faro = SimulatedFaro::new(Arc::clone(&scene), NoiseModel::default(), args.seed, args.time_scale);
+    let mut faro = SimulatedFaro::new(
+        Arc::clone(&scene),
+        NoiseModel::default(),
+        args.seed,
+        args.time_scale,
+    );
     let cancel = AtomicBool::new(false);
     let mut records = Vec::with_capacity(stations.len());
     for (k, s) in stations.iter().enumerate() {
@@ -199,14 +251,33 @@ pub fn scan_all(args: &Args) -> anyhow::Result<Vec<StationRecord>> {
         let believed = perturb(truth, args.pose_error_cm / 100.0, args.seed, k);
         let request = StationRequest {
             // Planner ids are already names (`s01`); bare numbers get an `s` prefix.
-            station_id: if s.id.starts_with(|c: char| c.is_ascii_alphabetic()) { s.id.clone() } else { format!("s{}", s.id) },
+            station_id: if s.id.starts_with(|c: char| c.is_ascii_alphabetic()) {
+                s.id.clone()
+            } else {
+                format!("s{}", s.id)
+            },
             scanner_pose: truth,
             settings: settings.clone(),
         };
         let started = std::time::Instant::now();
-        let mut record = run_station(&mut faro, &request, &store, WorkflowOptions::default(), &cancel, |_| {})?;
+        let mut record = run_station(
+            &mut faro,
+            &request,
+            &store,
+            WorkflowOptions::default(),
+            &cancel,
+            |_| {},
+        )?;
         let q = believed.rotation.quaternion();
-        record.pose = [believed.translation.x, believed.translation.y, believed.translation.z, q.i, q.j, q.k, q.w];
+        record.pose = [
+            believed.translation.x,
+            believed.translation.y,
+            believed.translation.z,
+            q.i,
+            q.j,
+            q.k,
+            q.w,
+        ];
         store.replace_record(&record)?;
         println!(
             "scan: station {} ({}/{}) {} points in {:.1} s (S70 estimate {:.0} s)",
@@ -225,6 +296,10 @@ pub fn scan_all(args: &Args) -> anyhow::Result<Vec<StationRecord>> {
 /// Runs `bimscan scan`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let records = scan_all(&args)?;
-    println!("scan: {} stations persisted in {}", records.len(), args.output.display());
+    println!(
+        "scan: {} stations persisted in {}",
+        records.len(),
+        args.output.display()
+    );
     Ok(())
 }

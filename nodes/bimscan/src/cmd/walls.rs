@@ -6,8 +6,10 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
+use bimscan_wall_extractor::nalgebra::{
+    Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion,
+};
 use bimscan_wall_extractor::{inspect, matching::DesignFace, output, InspectParams};
-use bimscan_wall_extractor::nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
 
 /// Arguments of `bimscan walls`.
 #[derive(Debug, clap::Args)]
@@ -35,17 +37,24 @@ pub struct Args {
 /// Parses a rigid 4x4 transform given inline or in a file.
 pub fn parse_transform(text: &str) -> anyhow::Result<Isometry3<f64>> {
     let source = if std::path::Path::new(text).is_file() {
-        std::fs::read_to_string(text).with_context(|| format!("reading --frame-transform file {text}"))?
+        std::fs::read_to_string(text)
+            .with_context(|| format!("reading --frame-transform file {text}"))?
     } else {
         text.to_string()
     };
     let nums: Vec<f64> = source
         .split(|c: char| c == ',' || c.is_whitespace() || c == '[' || c == ']')
         .filter(|s| !s.is_empty())
-        .map(|s| s.parse::<f64>().with_context(|| format!("--frame-transform: '{s}' is not a number")))
+        .map(|s| {
+            s.parse::<f64>()
+                .with_context(|| format!("--frame-transform: '{s}' is not a number"))
+        })
         .collect::<anyhow::Result<_>>()?;
     if nums.len() != 16 || nums.iter().any(|x| !x.is_finite()) {
-        bail!("--frame-transform needs 16 finite numbers (row-major 4x4), got {}", nums.len());
+        bail!(
+            "--frame-transform needs 16 finite numbers (row-major 4x4), got {}",
+            nums.len()
+        );
     }
     let m = Matrix4::from_row_slice(&nums);
     let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
@@ -56,7 +65,10 @@ pub fn parse_transform(text: &str) -> anyhow::Result<Isometry3<f64>> {
         bail!("--frame-transform: the last row must be 0 0 0 1");
     }
     let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-    Ok(Isometry3::from_parts(Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]), rot))
+    Ok(Isometry3::from_parts(
+        Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
+        rot,
+    ))
 }
 
 /// Runs `bimscan walls`.
@@ -64,7 +76,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let mut params = InspectParams::default();
     for kv in &args.params {
-        let (k, v) = kv.split_once('=').with_context(|| format!("-p {kv}: expected key=value"))?;
+        let (k, v) = kv
+            .split_once('=')
+            .with_context(|| format!("-p {kv}: expected key=value"))?;
         params.set(k.trim(), v)?;
     }
     let mut scan_to_map = match &args.frame_transform {
@@ -74,40 +88,59 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (mut cloud, report) = bimscan_maps::cloud::io::read_cloud(&args.cloud)
         .with_context(|| format!("reading cloud {}", args.cloud.display()))?;
     if report.non_finite_dropped > 0 {
-        eprintln!("bimscan walls: dropped {} non-finite points", report.non_finite_dropped);
+        eprintln!(
+            "bimscan walls: dropped {} non-finite points",
+            report.non_finite_dropped
+        );
     }
     cloud.drop_non_finite();
     // The reader may shift large coordinates for f32; the transform applies to file coordinates.
     let shift = bimscan_wall_extractor::nalgebra::Vector3::from(report.origin_shift);
     if shift.norm() > 0.0 {
         scan_to_map *= Translation3::from(shift);
-        eprintln!("bimscan walls: cloud coordinates are relative to {shift:?} (file frame minus shift)");
+        eprintln!(
+            "bimscan walls: cloud coordinates are relative to {shift:?} (file frame minus shift)"
+        );
     }
-    let (model, warnings) = bimscan_bim::Model::open(&args.bim).with_context(|| format!("reading {}", args.bim.display()))?;
+    let (model, warnings) = bimscan_bim::Model::open(&args.bim)
+        .with_context(|| format!("reading {}", args.bim.display()))?;
     for w in warnings.iter().take(5) {
         eprintln!("bimscan walls: IFC warning: {w}");
     }
     let storey = match &args.storey {
         Some(s) => Some(model.find_storey(s).with_context(|| {
             let names: Vec<&str> = model.storeys().iter().map(|s| s.name.as_str()).collect();
-            format!("--storey {s}: no such storey (storeys: {})", names.join(", "))
+            format!(
+                "--storey {s}: no such storey (storeys: {})",
+                names.join(", ")
+            )
         })?),
         None => None,
     };
     let faces = DesignFace::from_model(&model, storey);
     if faces.is_empty() {
-        eprintln!("bimscan walls: the model has no wall faces to match (every wall will be unmatched)");
+        eprintln!(
+            "bimscan walls: the model has no wall faces to match (every wall will be unmatched)"
+        );
     }
     let ins = inspect(&cloud, &faces, &scan_to_map, &params)?;
-    let written = output::write_all(&args.output, &ins, &args.cloud.display().to_string(), params.flatness.tolerance_mm)
-        .with_context(|| format!("writing into {}", args.output.display()))?;
+    let written = output::write_all(
+        &args.output,
+        &ins,
+        &args.cloud.display().to_string(),
+        params.flatness.tolerance_mm,
+    )
+    .with_context(|| format!("writing into {}", args.output.display()))?;
 
     // As-built IFC: each matched wall moved along its design face normal by the offset.
-    let text = std::fs::read_to_string(&args.bim).with_context(|| format!("reading {}", args.bim.display()))?;
+    let text = std::fs::read_to_string(&args.bim)
+        .with_context(|| format!("reading {}", args.bim.display()))?;
     let corrections = bimscan_wall_extractor::asbuilt_corrections(&ins, &faces);
-    let (asbuilt, rep) = bimscan_bim::asbuilt::correct_walls(&text, &corrections).context("writing the as-built IFC")?;
+    let (asbuilt, rep) = bimscan_bim::asbuilt::correct_walls(&text, &corrections)
+        .context("writing the as-built IFC")?;
     let ifc_path = args.output.join("asbuilt.ifc");
-    std::fs::write(&ifc_path, asbuilt).with_context(|| format!("writing {}", ifc_path.display()))?;
+    std::fs::write(&ifc_path, asbuilt)
+        .with_context(|| format!("writing {}", ifc_path.display()))?;
     for (id, why) in &rep.skipped {
         eprintln!("bimscan walls: as-built: wall {id} not corrected: {why}");
     }
@@ -132,6 +165,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if w.flatness.pass { "pass" } else { "FAIL" }
         );
     }
-    println!("wrote {} files and {} into {}", written.len(), ifc_path.display(), args.output.display());
+    println!(
+        "wrote {} files and {} into {}",
+        written.len(),
+        ifc_path.display(),
+        args.output.display()
+    );
     Ok(())
 }

@@ -36,16 +36,28 @@ fn bay(o: Vector3<f64>, n: usize, seed: u64) -> Vec<Point3<f32>> {
     let floor_n = n * 45 / 100;
     let wall_n = n * 15 / 100;
     for _ in 0..floor_n {
-        pts.push(Point3::new(rng.gen_range(0.0..10.0), rng.gen_range(0.0..10.0), noise.sample(&mut rng)));
+        pts.push(Point3::new(
+            rng.gen_range(0.0..10.0),
+            rng.gen_range(0.0..10.0),
+            noise.sample(&mut rng),
+        ));
     }
     for _ in 0..wall_n {
-        pts.push(Point3::new(rng.gen_range(0.0..10.0), 0.1 + noise.sample(&mut rng), rng.gen_range(0.0..4.0)));
+        pts.push(Point3::new(
+            rng.gen_range(0.0..10.0),
+            0.1 + noise.sample(&mut rng),
+            rng.gen_range(0.0..4.0),
+        ));
     }
     let total_area: f64 = pipes.iter().map(|p| p.2 * p.3).sum();
     let pipe_n = n - floor_n - wall_n;
     for (s, d, len, r) in &pipes {
         let m = (pipe_n as f64 * len * r / total_area) as usize;
-        let e1 = if d.z.abs() > 0.9 { Vector3::x() } else { d.cross(&Vector3::z()).normalize() };
+        let e1 = if d.z.abs() > 0.9 {
+            Vector3::x()
+        } else {
+            d.cross(&Vector3::z()).normalize()
+        };
         let e2 = d.cross(&e1);
         for _ in 0..m {
             // A scanner below and to the side sees about two thirds of the circumference.
@@ -55,7 +67,9 @@ fn bay(o: Vector3<f64>, n: usize, seed: u64) -> Vec<Point3<f32>> {
             pts.push(s + d * t + radial * (r + noise.sample(&mut rng)));
         }
     }
-    pts.iter().map(|p| Point3::new((p.x + o.x) as f32, (p.y + o.y) as f32, (p.z + o.z) as f32)).collect()
+    pts.iter()
+        .map(|p| Point3::new((p.x + o.x) as f32, (p.y + o.y) as f32, (p.z + o.z) as f32))
+        .collect()
 }
 
 fn generate(n: usize) -> Vec<Point3<f32>> {
@@ -64,17 +78,29 @@ fn generate(n: usize) -> Vec<Point3<f32>> {
     (0..bays)
         .into_par_iter()
         .flat_map_iter(|b| {
-            let m = if b + 1 == bays { n - (bays - 1) * BAY_POINTS } else { BAY_POINTS };
-            bay(Vector3::new((b % side) as f64 * 10.5, (b / side) as f64 * 10.5, 0.0), m, b as u64)
+            let m = if b + 1 == bays {
+                n - (bays - 1) * BAY_POINTS
+            } else {
+                BAY_POINTS
+            };
+            bay(
+                Vector3::new((b % side) as f64 * 10.5, (b / side) as f64 * 10.5, 0.0),
+                m,
+                b as u64,
+            )
         })
         .collect()
 }
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
-    let (mut sizes, mut pipeline, mut overrides) = (Vec::new(), "plant_piping".to_string(), Vec::new());
+    let (mut sizes, mut pipeline, mut overrides) =
+        (Vec::new(), "plant_piping".to_string(), Vec::new());
     while let Some(a) = args.next() {
-        let mut val = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
+        let mut val = || {
+            args.next()
+                .ok_or_else(|| anyhow::anyhow!("{a} needs a value"))
+        };
         match a.as_str() {
             "--points" => sizes.push(val()?.parse::<usize>()?),
             "--pipeline" => pipeline = val()?,
@@ -95,10 +121,28 @@ fn main() -> anyhow::Result<()> {
             write_ply(&ply, &cloud, &PlyWriteOptions::default())?;
         }
         let t = std::time::Instant::now();
-        let out = run(&p, &RunOptions { input: ply, out_dir: dir.join("out"), from: None, to: None, progress: false, report: false })?;
+        let out = run(
+            &p,
+            &RunOptions {
+                input: ply,
+                out_dir: dir.join("out"),
+                from: None,
+                to: None,
+                progress: false,
+                report: false,
+            },
+        )?;
         let total = t.elapsed().as_secs_f64();
-        println!("\n### {n} points, pipeline {pipeline}: {total:.1} s end to end, peak RSS {:.0} MB", peak_rss_mb());
-        println!("{} pipes, {} elbows; {} points after LoD\n", out.network.pipes.len(), out.network.elbows.len(), out.stats.after_lod);
+        println!(
+            "\n### {n} points, pipeline {pipeline}: {total:.1} s end to end, peak RSS {:.0} MB",
+            peak_rss_mb()
+        );
+        println!(
+            "{} pipes, {} elbows; {} points after LoD\n",
+            out.network.pipes.len(),
+            out.network.elbows.len(),
+            out.stats.after_lod
+        );
         println!("| stage | seconds | peak RSS so far (MB) |\n|---|---|---|");
         for s in &out.timings {
             println!("| {} | {:.2} | {:.0} |", s.stage, s.seconds, s.peak_rss_mb);

@@ -8,9 +8,18 @@ use bimscan_pipe_extractor::sim::{ScanSettings, Scene};
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
-    let (mut sigma, mut step, mut pipeline, mut overrides, mut out) = (0.002, 0.0025, "default".to_string(), Vec::new(), std::env::temp_dir().join("pipes_eval"));
+    let (mut sigma, mut step, mut pipeline, mut overrides, mut out) = (
+        0.002,
+        0.0025,
+        "default".to_string(),
+        Vec::new(),
+        std::env::temp_dir().join("pipes_eval"),
+    );
     while let Some(a) = args.next() {
-        let mut val = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
+        let mut val = || {
+            args.next()
+                .ok_or_else(|| anyhow::anyhow!("{a} needs a value"))
+        };
         match a.as_str() {
             "--sigma" => sigma = val()?.parse()?,
             "--step" => step = val()?.parse()?,
@@ -22,10 +31,19 @@ fn main() -> anyhow::Result<()> {
     }
     let (_, p) = load_pipeline(&pipeline, &overrides)?;
     let scene = Scene::plant_room();
-    let settings = ScanSettings { stations: Scene::plant_room_stations(), angular_step: step, sigma, ..Default::default() };
+    let settings = ScanSettings {
+        stations: Scene::plant_room_stations(),
+        angular_step: step,
+        sigma,
+        ..Default::default()
+    };
     let t = std::time::Instant::now();
     let ev = evaluate(&scene, &settings, &p, &out, true)?;
-    eprintln!("{} points, {:.1} s total (scan + pipeline)", ev.points, t.elapsed().as_secs_f64());
+    eprintln!(
+        "{} points, {:.1} s total (scan + pipeline)",
+        ev.points,
+        t.elapsed().as_secs_f64()
+    );
     for s in &ev.output.timings {
         eprintln!("  {:<70} {:>8.3} s", s.stage, s.seconds);
     }

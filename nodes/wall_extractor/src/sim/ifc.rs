@@ -2,7 +2,7 @@
 //! profile on the outside of the inner face), floor and roof IfcSlab, doors filling
 //! IfcOpeningElements that void their host walls. Written with `bimscan_bim::step`.
 
-use bimscan_bim::step::{IfcModel, Id, ProjectInfo, StepError, Value};
+use bimscan_bim::step::{Id, IfcModel, ProjectInfo, StepError, Value};
 
 use super::RoomSpec;
 
@@ -24,19 +24,42 @@ fn guid(model: &mut IfcModel, kind: &str) -> (Value, String) {
     (v, s)
 }
 
-fn placement(model: &mut IfcModel, relative_to: Id, origin: [f64; 3], x_axis: [f64; 3]) -> Result<Id, StepError> {
+fn placement(
+    model: &mut IfcModel,
+    relative_to: Id,
+    origin: [f64; 3],
+    x_axis: [f64; 3],
+) -> Result<Id, StepError> {
     let rel = model.axis2_placement(origin, Some([0.0, 0.0, 1.0]), Some(x_axis))?;
-    model.writer().add("IFCLOCALPLACEMENT", &[relative_to.into(), rel.into()])
+    model
+        .writer()
+        .add("IFCLOCALPLACEMENT", &[relative_to.into(), rel.into()])
 }
 
 /// A box body: rectangle `x_dim` x `y_dim` centred at (`cx`, `cy`) in the placement's XY,
 /// extruded `depth` up from z = `z0`.
-fn box_body(model: &mut IfcModel, cx: f64, cy: f64, x_dim: f64, y_dim: f64, z0: f64, depth: f64) -> Result<Id, StepError> {
+fn box_body(
+    model: &mut IfcModel,
+    cx: f64,
+    cy: f64,
+    x_dim: f64,
+    y_dim: f64,
+    z0: f64,
+    depth: f64,
+) -> Result<Id, StepError> {
     let loc = model.point2([cx, cy])?;
-    let pos2 = model.writer().add("IFCAXIS2PLACEMENT2D", &[loc.into(), Value::Null])?;
+    let pos2 = model
+        .writer()
+        .add("IFCAXIS2PLACEMENT2D", &[loc.into(), Value::Null])?;
     let profile = model.writer().add(
         "IFCRECTANGLEPROFILEDEF",
-        &[Value::Enum("AREA"), Value::Null, pos2.into(), Value::Real(x_dim), Value::Real(y_dim)],
+        &[
+            Value::Enum("AREA"),
+            Value::Null,
+            pos2.into(),
+            Value::Real(x_dim),
+            Value::Real(y_dim),
+        ],
     )?;
     extrude(model, profile, z0, depth)
 }
@@ -44,13 +67,20 @@ fn box_body(model: &mut IfcModel, cx: f64, cy: f64, x_dim: f64, y_dim: f64, z0: 
 fn extrude(model: &mut IfcModel, profile: Id, z0: f64, depth: f64) -> Result<Id, StepError> {
     let pos = model.axis2_placement([0.0, 0.0, z0], None, None)?;
     let up = model.direction([0.0, 0.0, 1.0])?;
-    let solid = model.writer().add("IFCEXTRUDEDAREASOLID", &[profile.into(), pos.into(), up.into(), Value::Real(depth)])?;
+    let solid = model.writer().add(
+        "IFCEXTRUDEDAREASOLID",
+        &[profile.into(), pos.into(), up.into(), Value::Real(depth)],
+    )?;
     model.body_shape("SweptSolid", &[solid])
 }
 
 /// Writes the design model of `room`.
 pub fn design_ifc(room: &RoomSpec) -> Result<DesignIfc, StepError> {
-    let mut model = IfcModel::new(ProjectInfo { name: format!("bimscan known-answer room {}", room.name), storey: "Storey 0".into(), ..ProjectInfo::default() })?;
+    let mut model = IfcModel::new(ProjectInfo {
+        name: format!("bimscan known-answer room {}", room.name),
+        storey: "Storey 0".into(),
+        ..ProjectInfo::default()
+    })?;
     let n = room.wall_count();
     let th = room.wall_thickness;
     let storey = model.storey_placement;
@@ -75,11 +105,29 @@ pub fn design_ifc(room: &RoomSpec) -> Result<DesignIfc, StepError> {
         let pl = placement(&mut model, storey, origin, [t.x, t.y, 0.0])?;
         // Local y is the inward normal (z x t), so the wall body lies at y in [-th, 0].
         let x_dim = len + ext_start + ext_end;
-        let body = box_body(&mut model, x_dim / 2.0, -th / 2.0, x_dim, th, 0.0, room.height)?;
+        let body = box_body(
+            &mut model,
+            x_dim / 2.0,
+            -th / 2.0,
+            x_dim,
+            th,
+            0.0,
+            room.height,
+        )?;
         let (gv, gs) = guid(&mut model, "wall");
         let wall = model.writer().add(
             "IFCWALL",
-            &[gv, oh.into(), Value::str(format!("Wall {i}")), Value::Null, Value::Null, pl.into(), body.into(), Value::Null, Value::Enum("STANDARD")],
+            &[
+                gv,
+                oh.into(),
+                Value::str(format!("Wall {i}")),
+                Value::Null,
+                Value::Null,
+                pl.into(),
+                body.into(),
+                Value::Null,
+                Value::Enum("STANDARD"),
+            ],
         )?;
         model.contain_in_storey(wall);
         wall_ids.push(gs);
@@ -92,16 +140,52 @@ pub fn design_ifc(room: &RoomSpec) -> Result<DesignIfc, StepError> {
         let u = door.u + ext_start;
         // The opening box goes a little beyond both faces so the cut is clean.
         let op_pl = placement(&mut model, wall_pl, [u, 0.0, 0.0], [1.0, 0.0, 0.0])?;
-        let body = box_body(&mut model, door.width / 2.0, -th / 2.0, door.width, th + 0.1, 0.0, door.height)?;
+        let body = box_body(
+            &mut model,
+            door.width / 2.0,
+            -th / 2.0,
+            door.width,
+            th + 0.1,
+            0.0,
+            door.height,
+        )?;
         let (gv, _) = guid(&mut model, "opening");
         let opening = model.writer().add(
             "IFCOPENINGELEMENT",
-            &[gv, oh.into(), Value::str(format!("Opening {k}")), Value::Null, Value::Null, op_pl.into(), body.into(), Value::Null, Value::Enum("OPENING")],
+            &[
+                gv,
+                oh.into(),
+                Value::str(format!("Opening {k}")),
+                Value::Null,
+                Value::Null,
+                op_pl.into(),
+                body.into(),
+                Value::Null,
+                Value::Enum("OPENING"),
+            ],
         )?;
         let (gv, _) = guid(&mut model, "voids");
-        model.writer().add("IFCRELVOIDSELEMENT", &[gv, oh.into(), Value::Null, Value::Null, wall.into(), opening.into()])?;
+        model.writer().add(
+            "IFCRELVOIDSELEMENT",
+            &[
+                gv,
+                oh.into(),
+                Value::Null,
+                Value::Null,
+                wall.into(),
+                opening.into(),
+            ],
+        )?;
         let door_pl = placement(&mut model, op_pl, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
-        let leaf = box_body(&mut model, door.width / 2.0, -th - 0.02, door.width, 0.04, 0.0, door.height)?;
+        let leaf = box_body(
+            &mut model,
+            door.width / 2.0,
+            -th - 0.02,
+            door.width,
+            0.04,
+            0.0,
+            door.height,
+        )?;
         let (gv, _) = guid(&mut model, "door");
         let door_e = model.writer().add(
             "IFCDOOR",
@@ -123,21 +207,47 @@ pub fn design_ifc(room: &RoomSpec) -> Result<DesignIfc, StepError> {
         )?;
         model.contain_in_storey(door_e);
         let (gv, _) = guid(&mut model, "fills");
-        model.writer().add("IFCRELFILLSELEMENT", &[gv, oh.into(), Value::Null, Value::Null, opening.into(), door_e.into()])?;
+        model.writer().add(
+            "IFCRELFILLSELEMENT",
+            &[
+                gv,
+                oh.into(),
+                Value::Null,
+                Value::Null,
+                opening.into(),
+                door_e.into(),
+            ],
+        )?;
     }
-    for (name, z0, kind) in [("Floor slab", room.floor_z - room.slab_thickness, "FLOOR"), ("Roof slab", room.floor_z + room.height, "ROOF")] {
+    for (name, z0, kind) in [
+        ("Floor slab", room.floor_z - room.slab_thickness, "FLOOR"),
+        ("Roof slab", room.floor_z + room.height, "ROOF"),
+    ] {
         let mut pts = Vec::with_capacity(n + 1);
         for c in room.corners.iter().chain(std::iter::once(&room.corners[0])) {
             pts.push(model.point2(*c)?);
         }
         let poly = model.writer().add("IFCPOLYLINE", &[Value::refs(&pts)])?;
-        let profile = model.writer().add("IFCARBITRARYCLOSEDPROFILEDEF", &[Value::Enum("AREA"), Value::Null, poly.into()])?;
+        let profile = model.writer().add(
+            "IFCARBITRARYCLOSEDPROFILEDEF",
+            &[Value::Enum("AREA"), Value::Null, poly.into()],
+        )?;
         let body = extrude(&mut model, profile, z0, room.slab_thickness)?;
         let pl = placement(&mut model, storey, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
         let (gv, _) = guid(&mut model, "slab");
         let slab = model.writer().add(
             "IFCSLAB",
-            &[gv, oh.into(), Value::str(name), Value::Null, Value::Null, pl.into(), body.into(), Value::Null, Value::Enum(kind)],
+            &[
+                gv,
+                oh.into(),
+                Value::str(name),
+                Value::Null,
+                Value::Null,
+                pl.into(),
+                body.into(),
+                Value::Null,
+                Value::Enum(kind),
+            ],
         )?;
         model.contain_in_storey(slab);
     }

@@ -7,7 +7,6 @@
 //! `tilt_mm_per_m` and adds Gaussian bumps; floor and ceiling move by their own offsets.
 //! Everything the inspection measures is known exactly from these numbers ([`truth`]).
 
-
 pub mod ifc;
 pub mod scan;
 pub mod truth;
@@ -135,12 +134,18 @@ impl RoomSpec {
 
     /// As-built floor plane (normal up, into the room).
     pub fn floor_plane(&self) -> Plane {
-        Plane { normal: Vector3::z(), d: -(self.floor_z + self.floor_offset) }
+        Plane {
+            normal: Vector3::z(),
+            d: -(self.floor_z + self.floor_offset),
+        }
     }
 
     /// As-built ceiling plane (normal down, into the room).
     pub fn ceiling_plane(&self) -> Plane {
-        Plane { normal: -Vector3::z(), d: self.floor_z + self.height + self.ceiling_offset }
+        Plane {
+            normal: -Vector3::z(),
+            d: self.floor_z + self.height + self.ceiling_offset,
+        }
     }
 
     /// As-built corner where wall `i - 1` meets wall `i`, at floor (`false`) or ceiling
@@ -149,7 +154,11 @@ impl RoomSpec {
         let n = self.corners.len();
         let prev = self.asbuilt_plane((i + n - 1) % n);
         let this = self.asbuilt_plane(i);
-        let level = if ceiling { self.ceiling_plane() } else { self.floor_plane() };
+        let level = if ceiling {
+            self.ceiling_plane()
+        } else {
+            self.floor_plane()
+        };
         intersect_three(&prev, &this, &level).expect("adjacent walls of a room are not parallel")
     }
 
@@ -175,7 +184,9 @@ impl RoomSpec {
     /// True when (`u`, `z`) of wall `i` lies inside one of its door openings.
     pub fn in_door(&self, i: usize, u: f64, z: f64) -> bool {
         let zf = self.floor_z + self.floor_offset;
-        self.doors.iter().any(|d| d.wall == i && u > d.u && u < d.u + d.width && z < zf + d.height)
+        self.doors
+            .iter()
+            .any(|d| d.wall == i && u > d.u && u < d.u + d.width && z < zf + d.height)
     }
 
     /// The true as-built surface point of wall `i` at (`u`, `z`) (flat face plus bumps).
@@ -209,14 +220,22 @@ pub struct ScanSpec {
 impl ScanSpec {
     /// A FARO-like scan from `stations` with 1 mm noise at `step_deg`.
     pub fn new(stations: Vec<[f64; 3]>, step_deg: f64) -> Self {
-        Self { stations, step_deg, noise_sigma: 0.001, min_elevation_deg: -60.0, seed: 7 }
+        Self {
+            stations,
+            step_deg,
+            noise_sigma: 0.001,
+            min_elevation_deg: -60.0,
+            seed: 7,
+        }
     }
 
     /// The step that gives roughly `points` returns for a closed room (solid angle above the
     /// tripod cone, all stations together).
     pub fn step_for_points(stations: usize, min_elevation_deg: f64, points: usize) -> f64 {
         let solid = 2.0 * std::f64::consts::PI * (1.0 + min_elevation_deg.to_radians().sin().abs());
-        ((solid * stations as f64) / points as f64).sqrt().to_degrees()
+        ((solid * stations as f64) / points as f64)
+            .sqrt()
+            .to_degrees()
     }
 }
 
@@ -233,27 +252,59 @@ pub fn rectangular_room() -> RoomSpec {
             WallAsBuilt {
                 offset: 0.012,
                 tilt_mm_per_m: 0.0,
-                bumps: vec![Bump { u: 1.8, z: 1.3, amplitude: 0.006, sigma: 0.35 }],
+                bumps: vec![Bump {
+                    u: 1.8,
+                    z: 1.3,
+                    amplitude: 0.006,
+                    sigma: 0.35,
+                }],
             },
             WallAsBuilt {
                 offset: -0.008,
                 tilt_mm_per_m: 2.0,
-                bumps: vec![Bump { u: 2.0, z: 1.6, amplitude: 0.003, sigma: 0.5 }],
+                bumps: vec![Bump {
+                    u: 2.0,
+                    z: 1.6,
+                    amplitude: 0.003,
+                    sigma: 0.5,
+                }],
             },
             WallAsBuilt {
                 offset: 0.025,
                 tilt_mm_per_m: 0.0,
                 bumps: vec![
-                    Bump { u: 1.5, z: 1.2, amplitude: 0.008, sigma: 0.4 },
-                    Bump { u: 3.6, z: 1.5, amplitude: -0.004, sigma: 0.3 },
+                    Bump {
+                        u: 1.5,
+                        z: 1.2,
+                        amplitude: 0.008,
+                        sigma: 0.4,
+                    },
+                    Bump {
+                        u: 3.6,
+                        z: 1.5,
+                        amplitude: -0.004,
+                        sigma: 0.3,
+                    },
                 ],
             },
-            WallAsBuilt { offset: 0.0, tilt_mm_per_m: -1.5, bumps: vec![] },
+            WallAsBuilt {
+                offset: 0.0,
+                tilt_mm_per_m: -1.5,
+                bumps: vec![],
+            },
         ],
         floor_offset: 0.004,
         ceiling_offset: -0.006,
-        doors: vec![DoorSpec { wall: 3, u: 1.2, width: 0.9, height: 2.1 }],
-        clutter: vec![ClutterBox { min: [4.2, 1.2, 0.0], max: [4.75, 2.2, 1.1] }],
+        doors: vec![DoorSpec {
+            wall: 3,
+            u: 1.2,
+            width: 0.9,
+            height: 2.1,
+        }],
+        clutter: vec![ClutterBox {
+            min: [4.2, 1.2, 0.0],
+            max: [4.75, 2.2, 1.1],
+        }],
     }
 }
 
@@ -261,7 +312,14 @@ pub fn rectangular_room() -> RoomSpec {
 pub fn l_shaped_room() -> RoomSpec {
     RoomSpec {
         name: "lshape".into(),
-        corners: vec![[0.0, 0.0], [7.0, 0.0], [7.0, 3.5], [3.5, 3.5], [3.5, 6.0], [0.0, 6.0]],
+        corners: vec![
+            [0.0, 0.0],
+            [7.0, 0.0],
+            [7.0, 3.5],
+            [3.5, 3.5],
+            [3.5, 6.0],
+            [0.0, 6.0],
+        ],
         floor_z: 0.0,
         height: 2.8,
         wall_thickness: 0.24,
@@ -270,33 +328,74 @@ pub fn l_shaped_room() -> RoomSpec {
             WallAsBuilt {
                 offset: 0.030,
                 tilt_mm_per_m: 0.0,
-                bumps: vec![Bump { u: 4.5, z: 1.0, amplitude: 0.005, sigma: 0.3 }],
+                bumps: vec![Bump {
+                    u: 4.5,
+                    z: 1.0,
+                    amplitude: 0.005,
+                    sigma: 0.3,
+                }],
             },
-            WallAsBuilt { offset: -0.015, tilt_mm_per_m: 1.0, bumps: vec![] },
+            WallAsBuilt {
+                offset: -0.015,
+                tilt_mm_per_m: 1.0,
+                bumps: vec![],
+            },
             WallAsBuilt {
                 offset: 0.005,
                 tilt_mm_per_m: 0.0,
-                bumps: vec![Bump { u: 1.7, z: 1.8, amplitude: -0.007, sigma: 0.45 }],
+                bumps: vec![Bump {
+                    u: 1.7,
+                    z: 1.8,
+                    amplitude: -0.007,
+                    sigma: 0.45,
+                }],
             },
             WallAsBuilt {
                 offset: 0.018,
                 tilt_mm_per_m: 0.0,
-                bumps: vec![Bump { u: 1.2, z: 1.4, amplitude: 0.002, sigma: 0.3 }],
+                bumps: vec![Bump {
+                    u: 1.2,
+                    z: 1.4,
+                    amplitude: 0.002,
+                    sigma: 0.3,
+                }],
             },
-            WallAsBuilt { offset: -0.022, tilt_mm_per_m: -2.5, bumps: vec![] },
+            WallAsBuilt {
+                offset: -0.022,
+                tilt_mm_per_m: -2.5,
+                bumps: vec![],
+            },
             WallAsBuilt {
                 offset: 0.010,
                 tilt_mm_per_m: 0.0,
                 bumps: vec![
-                    Bump { u: 2.0, z: 1.0, amplitude: 0.004, sigma: 0.35 },
-                    Bump { u: 4.2, z: 2.0, amplitude: 0.006, sigma: 0.4 },
+                    Bump {
+                        u: 2.0,
+                        z: 1.0,
+                        amplitude: 0.004,
+                        sigma: 0.35,
+                    },
+                    Bump {
+                        u: 4.2,
+                        z: 2.0,
+                        amplitude: 0.006,
+                        sigma: 0.4,
+                    },
                 ],
             },
         ],
         floor_offset: -0.003,
         ceiling_offset: 0.008,
-        doors: vec![DoorSpec { wall: 5, u: 0.6, width: 1.0, height: 2.1 }],
-        clutter: vec![ClutterBox { min: [5.0, 1.0, 0.0], max: [6.2, 1.8, 0.75] }],
+        doors: vec![DoorSpec {
+            wall: 5,
+            u: 0.6,
+            width: 1.0,
+            height: 2.1,
+        }],
+        clutter: vec![ClutterBox {
+            min: [5.0, 1.0, 0.0],
+            max: [6.2, 1.8, 0.75],
+        }],
     }
 }
 
@@ -310,30 +409,66 @@ pub fn diagonal_room() -> RoomSpec {
         wall_thickness: 0.2,
         slab_thickness: 0.22,
         walls: vec![
-            WallAsBuilt { offset: 0.002, tilt_mm_per_m: 0.0, bumps: vec![] },
+            WallAsBuilt {
+                offset: 0.002,
+                tilt_mm_per_m: 0.0,
+                bumps: vec![],
+            },
             WallAsBuilt {
                 offset: 0.020,
                 tilt_mm_per_m: 0.0,
-                bumps: vec![Bump { u: 1.2, z: 1.3, amplitude: 0.005, sigma: 0.3 }],
+                bumps: vec![Bump {
+                    u: 1.2,
+                    z: 1.3,
+                    amplitude: 0.005,
+                    sigma: 0.3,
+                }],
             },
             WallAsBuilt {
                 offset: -0.012,
                 tilt_mm_per_m: 1.5,
-                bumps: vec![Bump { u: 1.8, z: 1.5, amplitude: 0.007, sigma: 0.4 }],
+                bumps: vec![Bump {
+                    u: 1.8,
+                    z: 1.5,
+                    amplitude: 0.007,
+                    sigma: 0.4,
+                }],
             },
-            WallAsBuilt { offset: 0.026, tilt_mm_per_m: 0.0, bumps: vec![] },
+            WallAsBuilt {
+                offset: 0.026,
+                tilt_mm_per_m: 0.0,
+                bumps: vec![],
+            },
             WallAsBuilt {
                 offset: -0.005,
                 tilt_mm_per_m: 0.0,
-                bumps: vec![Bump { u: 3.0, z: 1.1, amplitude: -0.003, sigma: 0.5 }],
+                bumps: vec![Bump {
+                    u: 3.0,
+                    z: 1.1,
+                    amplitude: -0.003,
+                    sigma: 0.5,
+                }],
             },
         ],
         floor_offset: 0.0,
         ceiling_offset: 0.005,
         doors: vec![
-            DoorSpec { wall: 0, u: 3.8, width: 0.9, height: 2.05 },
-            DoorSpec { wall: 4, u: 1.0, width: 0.8, height: 2.05 },
+            DoorSpec {
+                wall: 0,
+                u: 3.8,
+                width: 0.9,
+                height: 2.05,
+            },
+            DoorSpec {
+                wall: 4,
+                u: 1.0,
+                width: 0.8,
+                height: 2.05,
+            },
         ],
-        clutter: vec![ClutterBox { min: [0.3, 0.3, 0.0], max: [1.5, 1.0, 0.8] }],
+        clutter: vec![ClutterBox {
+            min: [0.3, 0.3, 0.0],
+            max: [1.5, 1.0, 0.8],
+        }],
     }
 }

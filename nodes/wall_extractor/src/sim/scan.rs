@@ -65,7 +65,10 @@ impl<'a> Scene<'a> {
                     plane: room.asbuilt_plane(i),
                     t,
                     a: Vector3::new(a[0], a[1], 0.0),
-                    u_left: [u(room.asbuilt_corner(i, false)), u(room.asbuilt_corner(i, true))],
+                    u_left: [
+                        u(room.asbuilt_corner(i, false)),
+                        u(room.asbuilt_corner(i, true)),
+                    ],
                     u_right: [
                         u(room.asbuilt_corner((i + 1) % n, false)),
                         u(room.asbuilt_corner((i + 1) % n, true)),
@@ -81,7 +84,14 @@ impl<'a> Scene<'a> {
                 })
                 .collect()
         };
-        Self { room, walls, zf, zc, floor_polygon: polygon(false), ceiling_polygon: polygon(true) }
+        Self {
+            room,
+            walls,
+            zf,
+            zc,
+            floor_polygon: polygon(false),
+            ceiling_polygon: polygon(true),
+        }
     }
 
     /// Nearest hit along the ray: distance and label.
@@ -233,8 +243,9 @@ pub fn scan(room: &RoomSpec, spec: &super::ScanSpec) -> SimulatedScan {
     let min_el = spec.min_elevation_deg.to_radians();
     let rows = ((std::f64::consts::FRAC_PI_2 - min_el) / step).floor() as usize + 1;
     let noise = Normal::new(0.0, spec.noise_sigma.max(0.0)).expect("finite sigma");
-    let jobs: Vec<(usize, usize)> =
-        (0..spec.stations.len()).flat_map(|s| (0..columns).map(move |c| (s, c))).collect();
+    let jobs: Vec<(usize, usize)> = (0..spec.stations.len())
+        .flat_map(|s| (0..columns).map(move |c| (s, c)))
+        .collect();
     let parts: Vec<Vec<([f32; 3], u32, u8)>> = jobs
         .par_iter()
         .map(|&(s, c)| {
@@ -267,7 +278,11 @@ pub fn scan(room: &RoomSpec, spec: &super::ScanSpec) -> SimulatedScan {
             stations.push(s);
         }
     }
-    SimulatedScan { cloud: PointCloud::from_points(points), labels, stations }
+    SimulatedScan {
+        cloud: PointCloud::from_points(points),
+        labels,
+        stations,
+    }
 }
 
 #[cfg(test)]
@@ -278,7 +293,10 @@ mod tests {
     #[test]
     fn rays_hit_the_bumped_surface_and_nothing_leaks_through_walls() {
         let room = rectangular_room();
-        let spec = ScanSpec { noise_sigma: 0.0, ..ScanSpec::new(vec![[2.5, 2.0, 1.5]], 1.0) };
+        let spec = ScanSpec {
+            noise_sigma: 0.0,
+            ..ScanSpec::new(vec![[2.5, 2.0, 1.5]], 1.0)
+        };
         let s = scan(&room, &spec);
         assert!(s.cloud.len() > 10_000);
         let mut walls_seen = [0usize; 4];
@@ -290,11 +308,17 @@ mod tests {
                 let u = room.u_of(i, &p);
                 let expected = room.asbuilt_plane(i).signed_distance(&p);
                 let bump = room.bump_at(i, u, p.z);
-                assert!((expected - bump).abs() < 2e-5, "wall {i}: {expected} vs {bump}");
+                assert!(
+                    (expected - bump).abs() < 2e-5,
+                    "wall {i}: {expected} vs {bump}"
+                );
             }
             // Nothing lies outside the outer wall faces except through the door.
             if l != LABEL_REVEAL {
-                assert!(p.x > -0.05 && p.x < 5.05 && p.y > -0.05 && p.y < 4.05, "{p}");
+                assert!(
+                    p.x > -0.05 && p.x < 5.05 && p.y > -0.05 && p.y < 4.05,
+                    "{p}"
+                );
             }
         }
         assert!(walls_seen.iter().all(|&c| c > 1000), "{walls_seen:?}");

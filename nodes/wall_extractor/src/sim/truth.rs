@@ -9,7 +9,10 @@ use crate::plane::{fit_plane, PlaneFit};
 /// a `step` grid over the whole face without its door openings; normal into the room.
 pub fn wall_fit(room: &RoomSpec, i: usize, step: f64) -> PlaneFit {
     let n = room.wall_count();
-    let (c0, c1) = (room.asbuilt_corner(i, false), room.asbuilt_corner((i + 1) % n, false));
+    let (c0, c1) = (
+        room.asbuilt_corner(i, false),
+        room.asbuilt_corner((i + 1) % n, false),
+    );
     let (u0, u1) = (room.u_of(i, &c0), room.u_of(i, &c1));
     let zf = room.floor_z + room.floor_offset;
     let zc = room.floor_z + room.height + room.ceiling_offset;
@@ -48,7 +51,10 @@ pub fn clear_height(room: &RoomSpec) -> f64 {
 pub fn wall_offset(room: &RoomSpec, i: usize) -> f64 {
     let fit = wall_fit(room, i, 0.02);
     let n = room.wall_count();
-    let (c0, c1) = (room.asbuilt_corner(i, false), room.asbuilt_corner((i + 1) % n, false));
+    let (c0, c1) = (
+        room.asbuilt_corner(i, false),
+        room.asbuilt_corner((i + 1) % n, false),
+    );
     let mut mid = Point3::from((c0.coords + c1.coords) / 2.0);
     mid.z = room.floor_z + room.floor_offset + clear_height(room) / 2.0;
     let on_face = fit.plane.project(&mid);
