@@ -202,18 +202,6 @@ fn guid(model: &mut IfcModel, kind: &str) -> Value {
     model.next_guid(kind)
 }
 
-fn placement(
-    model: &mut IfcModel,
-    relative_to: Id,
-    origin: [f64; 3],
-    x_axis: [f64; 3],
-) -> Result<Id, StepError> {
-    let rel = model.axis2_placement(origin, Some([0.0, 0.0, 1.0]), Some(x_axis))?;
-    model
-        .writer()
-        .add("IFCLOCALPLACEMENT", &[relative_to.into(), rel.into()])
-}
-
 fn extrude(model: &mut IfcModel, profile: Id, z0: f64, depth: f64) -> Result<Id, StepError> {
     let pos = model.axis2_placement([0.0, 0.0, z0], None, None)?;
     let up = model.direction([0.0, 0.0, 1.0])?;
@@ -321,12 +309,7 @@ pub fn write_floorplan(
     for (i, w) in plan.walls.iter().enumerate() {
         let (dx, dy) = (w.b[0] - w.a[0], w.b[1] - w.a[1]);
         let len = (dx * dx + dy * dy).sqrt();
-        let pl = placement(
-            &mut model,
-            storey,
-            [w.a[0], w.a[1], 0.0],
-            [dx / len, dy / len, 0.0],
-        )?;
+        let pl = model.placement_in(storey, [w.a[0], w.a[1], 0.0], [dx / len, dy / len, 0.0])?;
         let body = wall_body(&mut model, len, w, plan.height, variant)?;
         let gv = guid(&mut model, "wall");
         if let Value::Str(s) = &gv {
@@ -354,7 +337,7 @@ pub fn write_floorplan(
             Variant::Design => 0.0,
             Variant::AsBuilt => plan.walls[d.wall].asbuilt_offset,
         };
-        let op_pl = placement(&mut model, wall_pl, [d.offset, 0.0, 0.0], [1.0, 0.0, 0.0])?;
+        let op_pl = model.placement_in(wall_pl, [d.offset, 0.0, 0.0], [1.0, 0.0, 0.0])?;
         // The opening reaches past both faces (and any lean) so the cut is clean.
         let profile = rectangle(&mut model, [d.width / 2.0, shift], d.width, th + 0.3)?;
         let solid = extrude(&mut model, profile, 0.0, d.height)?;
@@ -380,7 +363,7 @@ pub fn write_floorplan(
                 opening.into(),
             ],
         )?;
-        let door_pl = placement(&mut model, op_pl, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
+        let door_pl = model.placement_in(op_pl, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
         let leaf_profile = rectangle(
             &mut model,
             [d.width / 2.0, shift + th / 2.0 + 0.02],
@@ -418,12 +401,7 @@ pub fn write_floorplan(
         )?;
     }
     for (k, c) in plan.columns.iter().enumerate() {
-        let pl = placement(
-            &mut model,
-            storey,
-            [c.center[0], c.center[1], 0.0],
-            [1.0, 0.0, 0.0],
-        )?;
+        let pl = model.placement_in(storey, [c.center[0], c.center[1], 0.0], [1.0, 0.0, 0.0])?;
         let profile = rectangle(&mut model, [0.0, 0.0], c.size[0], c.size[1])?;
         let solid = extrude(&mut model, profile, 0.0, plan.height)?;
         let body = model.body_shape("SweptSolid", &[solid])?;
@@ -451,7 +429,7 @@ pub fn write_floorplan(
         )?;
         let solid = extrude(&mut model, profile, z0, plan.slab_thickness)?;
         let body = model.body_shape("SweptSolid", &[solid])?;
-        let pl = placement(&mut model, storey, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
+        let pl = model.placement_in(storey, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
         product(&mut model, "IFCSLAB", name, pl, body, &[Value::Enum(kind)])?;
     }
     for (k, p) in plan.pipes.iter().enumerate() {

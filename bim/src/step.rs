@@ -698,6 +698,18 @@ impl IfcModel {
         self.w.add("IFCAXIS2PLACEMENT3D", &[o.into(), z, x])
     }
 
+    /// IfcLocalPlacement relative to placement `relative_to`, z up and local X `x_axis`.
+    pub fn placement_in(
+        &mut self,
+        relative_to: Id,
+        origin: [f64; 3],
+        x_axis: [f64; 3],
+    ) -> Result<Id, StepError> {
+        let rel = self.axis2_placement(origin, Some([0.0, 0.0, 1.0]), Some(x_axis))?;
+        self.w
+            .add("IFCLOCALPLACEMENT", &[relative_to.into(), rel.into()])
+    }
+
     /// IfcLocalPlacement relative to the storey.
     pub fn local_placement(
         &mut self,

@@ -24,18 +24,6 @@ fn guid(model: &mut IfcModel, kind: &str) -> (Value, String) {
     (v, s)
 }
 
-fn placement(
-    model: &mut IfcModel,
-    relative_to: Id,
-    origin: [f64; 3],
-    x_axis: [f64; 3],
-) -> Result<Id, StepError> {
-    let rel = model.axis2_placement(origin, Some([0.0, 0.0, 1.0]), Some(x_axis))?;
-    model
-        .writer()
-        .add("IFCLOCALPLACEMENT", &[relative_to.into(), rel.into()])
-}
-
 /// A box body: rectangle `x_dim` x `y_dim` centred at (`cx`, `cy`) in the placement's XY,
 /// extruded `depth` up from z = `z0`.
 fn box_body(
@@ -102,7 +90,7 @@ pub fn design_ifc(room: &RoomSpec) -> Result<DesignIfc, StepError> {
         let ext_end = if convex((i + 1) % n) { th } else { 0.0 };
         let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
         let origin = [a[0] - t.x * ext_start, a[1] - t.y * ext_start, room.floor_z];
-        let pl = placement(&mut model, storey, origin, [t.x, t.y, 0.0])?;
+        let pl = model.placement_in(storey, origin, [t.x, t.y, 0.0])?;
         // Local y is the inward normal (z x t), so the wall body lies at y in [-th, 0].
         let x_dim = len + ext_start + ext_end;
         let body = box_body(
@@ -139,7 +127,7 @@ pub fn design_ifc(room: &RoomSpec) -> Result<DesignIfc, StepError> {
         let wall_pl = wall_placements[door.wall];
         let u = door.u + ext_start;
         // The opening box goes a little beyond both faces so the cut is clean.
-        let op_pl = placement(&mut model, wall_pl, [u, 0.0, 0.0], [1.0, 0.0, 0.0])?;
+        let op_pl = model.placement_in(wall_pl, [u, 0.0, 0.0], [1.0, 0.0, 0.0])?;
         let body = box_body(
             &mut model,
             door.width / 2.0,
@@ -176,7 +164,7 @@ pub fn design_ifc(room: &RoomSpec) -> Result<DesignIfc, StepError> {
                 opening.into(),
             ],
         )?;
-        let door_pl = placement(&mut model, op_pl, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
+        let door_pl = model.placement_in(op_pl, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
         let leaf = box_body(
             &mut model,
             door.width / 2.0,
@@ -233,7 +221,7 @@ pub fn design_ifc(room: &RoomSpec) -> Result<DesignIfc, StepError> {
             &[Value::Enum("AREA"), Value::Null, poly.into()],
         )?;
         let body = extrude(&mut model, profile, z0, room.slab_thickness)?;
-        let pl = placement(&mut model, storey, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
+        let pl = model.placement_in(storey, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])?;
         let (gv, _) = guid(&mut model, "slab");
         let slab = model.writer().add(
             "IFCSLAB",
