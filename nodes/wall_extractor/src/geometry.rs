@@ -208,8 +208,9 @@ fn wireframe(dims: &[WallDims]) -> Wireframe {
                 ids[e][1] = Some(vertex(&mut wf, (base.0, base.1, base.2, true), c));
             }
         }
-        for level in 0..2 {
-            if let (Some(a), Some(b)) = (ids[0][level], ids[1][level]) {
+        // The floor edge and the ceiling edge along the wall.
+        for (start, end) in ids[0].iter().zip(&ids[1]) {
+            if let (Some(a), Some(b)) = (*start, *end) {
                 edges.insert([a.min(b), a.max(b)]);
             }
         }

@@ -12,6 +12,8 @@ pub mod geometry;
 pub mod matching;
 pub mod output;
 pub mod plane;
+pub mod ros;
+pub mod run;
 pub mod segment;
 pub mod sim;
 

@@ -4,7 +4,8 @@
 //! Every BIM wall has (at least) two vertical faces; a scanned plane shows one of them: the
 //! face whose outward normal agrees with the scanned normal (which points into the room).
 //! Cost of a pair = normal angle / max angle + centroid distance along the face normal / max
-//! offset + (1 - overlap along the face); pairs beyond any limit are forbidden. The Hungarian
+//! offset + (1 - overlap as a fraction of the shorter) + (1 - overlap as a fraction of the
+//! scanned wall); pairs beyond any limit are forbidden. The Hungarian
 //! method then minimises the total cost, so two planes never claim one face and a plane never
 //! takes a face another plane fits much better.
 
@@ -33,7 +34,10 @@ pub struct DesignFace {
 }
 
 impl DesignFace {
-    /// Faces of every wall of `model`, optionally only those of one storey.
+    /// The faces a room can show of every wall of `model` (optionally of one storey): its
+    /// long faces. End caps and door or window reveals are left out: they are only as wide
+    /// as the wall is thick, and a cap at a reflex corner lies exactly where the
+    /// neighbouring wall's room face is, so it would compete for that wall's plane.
     pub fn from_model(model: &bimscan_bim::Model, storey: Option<usize>) -> Vec<DesignFace> {
         model
             .walls()
@@ -41,18 +45,32 @@ impl DesignFace {
             .flat_map(|w| {
                 let id = w.element.global_id.clone();
                 let name = w.element.name.clone();
-                w.faces().into_iter().map(move |f| DesignFace {
-                    wall_id: id.clone(),
-                    wall_name: name.clone(),
-                    plane: Plane {
-                        normal: Vector3::from(f.normal).normalize(),
-                        d: -f.offset,
-                    },
-                    p0: f.p0,
-                    p1: f.p1,
-                    z_min: f.z_min,
-                    z_max: f.z_max,
-                })
+                let g = w.geometry();
+                let main = g.faces.first().map(|f| f.normal);
+                let thickness = g.thickness;
+                g.faces
+                    .into_iter()
+                    .filter(move |f| {
+                        let (Some(m), Some(th)) = (main, thickness) else {
+                            return true;
+                        };
+                        let across = (f.normal[0] * m[0] + f.normal[1] * m[1]).abs() < 0.7;
+                        let len =
+                            ((f.p1[0] - f.p0[0]).powi(2) + (f.p1[1] - f.p0[1]).powi(2)).sqrt();
+                        !(across && len <= 1.5 * th + 0.01)
+                    })
+                    .map(move |f| DesignFace {
+                        wall_id: id.clone(),
+                        wall_name: name.clone(),
+                        plane: Plane {
+                            normal: Vector3::from(f.normal).normalize(),
+                            d: -f.offset,
+                        },
+                        p0: f.p0,
+                        p1: f.p1,
+                        z_min: f.z_min,
+                        z_max: f.z_max,
+                    })
             })
             .collect()
     }
@@ -131,7 +149,10 @@ pub fn pair_cost(s: &ScannedWall, f: &DesignFace, p: &MatchParams) -> Option<f64
     if frac < p.min_overlap {
         return None;
     }
-    Some(angle / p.max_angle_deg + dist / p.max_offset + (1.0 - frac))
+    // How much of the scanned wall the face accounts for: of two faces that both cover a
+    // short scanned piece, the one that also explains the rest of the scan wins.
+    let explained = (overlap / (hi - lo).max(1e-6)).min(1.0);
+    Some(angle / p.max_angle_deg + dist / p.max_offset + (1.0 - frac) + (1.0 - explained))
 }
 
 /// Result of matching: per scanned wall the index of its face, and faces nobody took.
@@ -306,5 +327,43 @@ mod tests {
         };
         let m = match_walls(&[far, near], &faces, &MatchParams::default());
         assert_eq!(m.assignment, vec![None, Some(0)]);
+    }
+
+    #[test]
+    fn an_end_cap_at_a_reflex_corner_does_not_take_the_neighbours_plane() {
+        // Reflex corner at (3.5, 3.5): wall A's room face y = 3.5 (normal -y, x 3.5..7) ends
+        // in a cap x = 3.5 (normal -x, 0.24 m wide); wall B's room face x = 3.5 (normal -x,
+        // y 3.5..6) starts with a cap y = 3.5 (normal -y). Each cap lies in the other wall's
+        // room plane and covers the scanned piece next to the corner.
+        let faces = vec![
+            face("A", [0.0, -1.0, 0.0], -3.5, [3.5, 3.5], [7.0, 3.5]),
+            face("A", [-1.0, 0.0, 0.0], -3.5, [3.5, 3.5], [3.5, 3.74]),
+            face("B", [-1.0, 0.0, 0.0], -3.5, [3.5, 3.5], [3.5, 6.0]),
+            face("B", [0.0, -1.0, 0.0], -3.5, [3.5, 3.5], [3.74, 3.5]),
+        ];
+        let wall = |n: [f64; 3], d: f64, c: [f64; 3], a: [f64; 2], b: [f64; 2]| ScannedWall {
+            plane: Plane {
+                normal: Vector3::from(n),
+                d,
+            },
+            centroid: Point3::from(c),
+            ends: [Point3::new(a[0], a[1], 0.0), Point3::new(b[0], b[1], 0.0)],
+        };
+        let along_b = wall(
+            [-1.0, 0.0, 0.0],
+            3.482,
+            [3.482, 4.75, 1.4],
+            [3.482, 3.495],
+            [3.482, 6.0],
+        );
+        let along_a = wall(
+            [0.0, -1.0, 0.0],
+            3.495,
+            [5.25, 3.495, 1.4],
+            [3.482, 3.495],
+            [7.0, 3.495],
+        );
+        let m = match_walls(&[along_b, along_a], &faces, &MatchParams::default());
+        assert_eq!(m.assignment, vec![Some(2), Some(0)]);
     }
 }

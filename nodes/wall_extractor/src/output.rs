@@ -179,9 +179,12 @@ fn draw_line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), c: Rgb<u8>) {
     }
 }
 
+/// A projection of a 3D point onto drawing coordinates (m).
+type View<'a> = &'a dyn Fn(&[f64; 3]) -> (f64, f64);
+
 /// Wireframe drawing: plan view (left) and an oblique view (right), 100 px per metre.
 pub fn wireframe_png(wf: &Wireframe) -> RgbImage {
-    let views: [&dyn Fn(&[f64; 3]) -> (f64, f64); 2] = [&|v| (v[0], v[1]), &|v| {
+    let views: [View; 2] = [&|v| (v[0], v[1]), &|v| {
         (v[0] + 0.5 * v[1], v[2] + 0.35 * v[1])
     }];
     let ppm = 100.0;

@@ -226,7 +226,19 @@ mod tests {
         let sign = fit.plane.normal.dot(&n).signum();
         assert!((fit.plane.normal * sign - n).norm() < 1e-9);
         assert!((fit.plane.d * sign - plane.d).abs() < 1e-9);
-        assert!(fit.rms < 1e-9);
+        // rms is the square root of the smallest covariance eigenvalue, which f64 carries
+        // only to about eps * largest eigenvalue (0.33 m² here): on exact points it comes
+        // out near sqrt(2e-16 * 0.33) = 1e-8 m, not zero. Normal and offset are exact.
+        assert!(fit.rms < 1e-7, "rms {} on exact points", fit.rms);
+        // Points alternately 0.5 mm either side: rms is exactly 0.5 mm.
+        let off: Vec<Point3<f64>> = pts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p + n * if (i + i / 20) % 2 == 0 { 5e-4 } else { -5e-4 })
+            .collect();
+        let fit = fit_plane(&off).unwrap();
+        assert!((fit.rms - 5e-4).abs() < 1e-9, "rms {}", fit.rms);
+        assert!((fit.plane.normal * fit.plane.normal.dot(&n).signum() - n).norm() < 1e-9);
     }
 
     #[test]

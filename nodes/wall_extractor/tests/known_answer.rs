@@ -1,20 +1,19 @@
 //! Known-answer rooms end to end: design IFC (written with bim's STEP writer, read back with
 //! bim's IFC reader), simulated multi-station scan with occlusion, inspection, and every
-//! measured quantity against the room's specification.
+//! measured quantity against the room's specification. The as-built IFC is checked by
+//! IfcOpenShell in `asbuilt_ifcopenshell.rs`.
 
 use bimscan_wall_extractor::flatness::cells_in;
 use bimscan_wall_extractor::matching::DesignFace;
 use bimscan_wall_extractor::sim::{self, ifc::design_ifc, scan::scan, truth, RoomSpec, ScanSpec};
 use bimscan_wall_extractor::{inspect, InspectParams, Inspection};
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
 struct Run {
     room: RoomSpec,
     ids: Vec<String>,
     ins: Inspection,
     visible: Vec<bool>,
-    design_text: String,
-    faces: Vec<DesignFace>,
 }
 
 fn run(
@@ -56,8 +55,6 @@ fn run(
         ids: design.wall_ids,
         ins,
         visible,
-        design_text: design.text,
-        faces,
     }
 }
 
@@ -69,6 +66,28 @@ fn median(v: &mut [f64]) -> f64 {
 /// Checks every acceptance figure; returns per-wall flatness errors (mm).
 fn check(r: &Run, to_map: &Isometry3<f64>) -> Vec<f64> {
     let room = &r.room;
+    // What was found, so a failing figure below can be traced to its plane.
+    for (k, w) in r.ins.walls.iter().enumerate() {
+        let i = r.ids.iter().position(|id| Some(id) == w.bim_id.as_ref());
+        let e = w.flatness.grid.surface_extent().unwrap_or([f64::NAN; 4]);
+        eprintln!(
+            "{} inspected {k}: wall {i:?}, n {:.4?} d {:.4}, {} points, u {:.2}..{:.2} v {:.2}..{:.2}, ends {:.3?} / {:.3?} (neighbours {:?}, {:?}), mid {:.3?}, deviation {:.2?} mm",
+            room.name,
+            w.plane.normal.as_slice(),
+            w.plane.d,
+            w.points,
+            e[0],
+            e[1],
+            e[2],
+            e[3],
+            w.dims.ends[0].floor.coords.as_slice(),
+            w.dims.ends[1].floor.coords.as_slice(),
+            w.dims.ends[0].neighbour,
+            w.dims.ends[1].neighbour,
+            w.dims.mid_point.coords.as_slice(),
+            w.deviation_mm
+        );
+    }
     // Every visible wall matched to its own GlobalId, exactly once; nothing else is a wall.
     for (i, id) in r.ids.iter().enumerate() {
         let n = r
@@ -121,9 +140,10 @@ fn check(r: &Run, to_map: &Isometry3<f64>) -> Vec<f64> {
             "{tag}: height {h:.4}"
         );
         let tilt = w.dims.tilt_mm_per_m;
+        let tilt_true = truth::wall_tilt_mm_per_m(room, i);
         assert!(
-            (tilt - room.walls[i].tilt_mm_per_m).abs() <= 0.5,
-            "{tag}: tilt {tilt:.2} mm/m vs {}",
+            (tilt - tilt_true).abs() <= 0.5,
+            "{tag}: tilt {tilt:.2} mm/m vs {tilt_true:.2} (flat face {})",
             room.walls[i].tilt_mm_per_m
         );
         // Flatness: the same straightedge positions evaluated on the true surface.
@@ -216,99 +236,4 @@ fn known_answer_rooms_meet_the_acceptance_figures() {
         med <= 0.5 && max <= 1.5,
         "flatness error median {med:.3} max {max:.3}"
     );
-
-    // The wall faces of the as-built IFC lie where the scan put them (IfcOpenShell).
-    asbuilt_faces_in_ifcopenshell(&rect);
-}
-
-fn python() -> std::path::PathBuf {
-    if let Ok(p) = std::env::var("BIMSCAN_PYTHON") {
-        return p.into();
-    }
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python")
-}
-
-fn asbuilt_faces_in_ifcopenshell(r: &Run) {
-    let corrections = bimscan_wall_extractor::asbuilt_corrections(&r.ins, &r.faces);
-    assert!(!corrections.is_empty());
-    let (asbuilt, rep) = bimscan_bim::asbuilt::correct_walls(&r.design_text, &corrections).unwrap();
-    assert!(rep.skipped.is_empty(), "{:?}", rep.skipped);
-    let dir = tempfile::tempdir().unwrap();
-    let (design_path, asbuilt_path) = (
-        dir.path().join("design.ifc"),
-        dir.path().join("asbuilt.ifc"),
-    );
-    std::fs::write(&design_path, &r.design_text).unwrap();
-    std::fs::write(&asbuilt_path, &asbuilt).unwrap();
-    // Expected: the matched face (design normal) passes through the measured mid point.
-    let checks: Vec<serde_json::Value> = r
-        .ins
-        .walls
-        .iter()
-        .filter_map(|w| {
-            let face = &r.faces[w.design_face?];
-            let mid = w.dims.mid_point;
-            Some(serde_json::json!({"guid": face.wall_id, "normal": [face.plane.normal.x, face.plane.normal.y, face.plane.normal.z], "point": [mid.x, mid.y, mid.z], "offset_mm": w.deviation_mm}))
-        })
-        .collect();
-    let script = r#"
-import json, sys
-import numpy as np
-import ifcopenshell, ifcopenshell.geom
-checks = json.loads(sys.argv[3])
-s = ifcopenshell.geom.settings()
-try:
-    s.set("use-world-coords", True)
-except Exception:
-    s.set(s.USE_WORLD_COORDS, True)
-out = {}
-for label, path in (("design", sys.argv[1]), ("asbuilt", sys.argv[2])):
-    f = ifcopenshell.open(path)
-    res = []
-    for c in checks:
-        shape = ifcopenshell.geom.create_shape(s, f.by_guid(c["guid"]))
-        v = np.array(shape.geometry.verts, dtype=float).reshape(-1, 3)
-        tris = np.array(shape.geometry.faces, dtype=int).reshape(-1, 3)
-        n = np.array(c["normal"]); p = np.array(c["point"])
-        best = None
-        for t in tris:
-            a, b, cc = v[t]
-            nn = np.cross(b - a, cc - a); l = np.linalg.norm(nn)
-            if l < 1e-12 or nn @ n / l < 0.9999:
-                continue
-            d = abs(n @ a - n @ p)
-            best = d if best is None else min(best, d)
-        res.append(best)
-    out[label] = res
-print(json.dumps(out))
-"#;
-    let py = python();
-    let o = std::process::Command::new(&py)
-        .args(["-c", script, design_path.to_str().unwrap(), asbuilt_path.to_str().unwrap(), &serde_json::to_string(&checks).unwrap()])
-        .output()
-        .unwrap_or_else(|e| panic!("IfcOpenShell peer {} not runnable ({e}); create the venv from tests/requirements.txt or set BIMSCAN_PYTHON", py.display()));
-    assert!(
-        o.status.success(),
-        "IfcOpenShell check failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    for (k, c) in checks.iter().enumerate() {
-        let after = v["asbuilt"][k].as_f64().expect("as-built face found");
-        assert!(
-            after <= 0.002,
-            "as-built face of {} is {:.2} mm from the scan",
-            c["guid"],
-            after * 1e3
-        );
-        let before = v["design"][k].as_f64().expect("design face found");
-        let offset = c["offset_mm"].as_f64().unwrap().abs();
-        // The check can fail: the design face is off by the measured offset.
-        assert!(
-            (before * 1e3 - offset).abs() < 0.5,
-            "design face {:.2} mm vs offset {offset:.2}",
-            before * 1e3
-        );
-    }
-    let _ = Vector3::<f64>::zeros();
 }

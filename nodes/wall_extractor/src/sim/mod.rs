@@ -472,3 +472,17 @@ pub fn diagonal_room() -> RoomSpec {
         }],
     }
 }
+
+/// A known-answer room by name (`rect`, `lshape`, `diagonal`) with the scanner stations
+/// that see all of its walls.
+pub fn named_room(name: &str) -> Option<(RoomSpec, Vec<[f64; 3]>)> {
+    match name {
+        "rect" => Some((rectangular_room(), vec![[2.4, 2.1, 1.5]])),
+        "lshape" => Some((
+            l_shaped_room(),
+            vec![[1.75, 1.75, 1.5], [5.3, 1.7, 1.5], [1.8, 4.8, 1.5]],
+        )),
+        "diagonal" => Some((diagonal_room(), vec![[2.0, 2.2, 1.5], [4.6, 1.4, 1.5]])),
+        _ => None,
+    }
+}

@@ -78,3 +78,10 @@ pub fn patch_flatness(room: &RoomSpec, i: usize, positions: &[Point3<f64>]) -> O
     }
     Some((lo.abs().max(hi.abs()), hi - lo))
 }
+
+/// Lean of the true surface's best-fit plane of wall `i` (mm per m, positive = top into the
+/// room). A bump above or below mid height leans the best fit too, so this, not the flat
+/// face's `tilt_mm_per_m`, is what a scan can measure.
+pub fn wall_tilt_mm_per_m(room: &RoomSpec, i: usize) -> f64 {
+    crate::geometry::tilt_mm_per_m(&wall_fit(room, i, 0.02).plane)
+}

@@ -1,0 +1,252 @@
+//! End-to-end wall-inspection benchmark on a simulated room (build with `--release`):
+//! `bench_walls [POINTS] [--room rect|lshape|diagonal] [--keep DIR]`.
+//!
+//! Simulates the room with POINTS returns (default 20 M), writes it as binary PLY (and a
+//! binary PCD for the PCL/Open3D peers when `--keep DIR` is given: the files stay there),
+//! then times reading it back, every inspection stage, writing the outputs and the as-built
+//! IFC. Peak memory per stage comes from a thread sampling the resident set every 5 ms
+//! (stages are sequential, so a stage's window is known from the timings). Prints one JSON
+//! line per stage and the accuracy against the room's known answers.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use bimscan_maps::cloud::io::pcd::{write_pcd, PcdEncoding};
+use bimscan_maps::cloud::io::ply::{write_ply, PlyWriteOptions};
+use bimscan_maps::cloud::io::read_cloud;
+use bimscan_wall_extractor::matching::DesignFace;
+use bimscan_wall_extractor::nalgebra::Isometry3;
+use bimscan_wall_extractor::sim::{self, ifc::design_ifc, scan::scan, truth, ScanSpec};
+use bimscan_wall_extractor::{asbuilt_corrections, inspect, output, InspectParams};
+
+fn rss_bytes() -> u64 {
+    // statm: size resident ... in pages.
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1)?.parse::<u64>().ok())
+        .map_or(0, |p| p * 4096)
+}
+
+struct Sampler {
+    samples: Arc<Mutex<Vec<(Instant, u64)>>>,
+    stop: Arc<AtomicBool>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Sampler {
+    fn start() -> Self {
+        let samples = Arc::new(Mutex::new(Vec::new()));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (s, st) = (samples.clone(), stop.clone());
+        let handle = std::thread::spawn(move || {
+            while !st.load(Ordering::Relaxed) {
+                let r = rss_bytes();
+                if let Ok(mut v) = s.lock() {
+                    v.push((Instant::now(), r));
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        });
+        Self {
+            samples,
+            stop,
+            handle: Some(handle),
+        }
+    }
+
+    /// Largest resident set sampled in [a, b] (MB).
+    fn peak_mb(&self, a: Instant, b: Instant) -> f64 {
+        let v = self.samples.lock().map(|v| v.clone()).unwrap_or_default();
+        v.iter()
+            .filter(|(t, _)| *t >= a && *t <= b)
+            .map(|(_, r)| *r)
+            .max()
+            .unwrap_or_else(rss_bytes) as f64
+            / 1e6
+    }
+}
+
+impl Drop for Sampler {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+fn line(n: usize, stage: &str, seconds: f64, peak_mb: f64, out: &str) {
+    println!(
+        "{{\"tool\": \"bimscan\", \"n\": {n}, \"stage\": \"{stage}\", \"seconds\": {seconds:.3}, \"peak_rss_mb\": {peak_mb:.0}, \"out\": \"{out}\"}}"
+    );
+}
+
+fn main() -> anyhow::Result<()> {
+    let mut points = 20_000_000usize;
+    let mut room_name = "lshape".to_string();
+    let mut keep: Option<PathBuf> = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--room" => room_name = args.next().context("--room needs a value")?,
+            "--keep" => keep = Some(args.next().context("--keep needs a directory")?.into()),
+            s => {
+                points = s
+                    .parse()
+                    .ok()
+                    .filter(|&n| n >= 10_000)
+                    .with_context(|| format!("POINTS '{s}' must be an integer >= 10000"))?
+            }
+        }
+    }
+    let (room, stations) = sim::named_room(&room_name)
+        .with_context(|| format!("unknown room '{room_name}' (rect, lshape, diagonal)"))?;
+    let tmp;
+    let dir = match &keep {
+        Some(d) => {
+            std::fs::create_dir_all(d)?;
+            d.clone()
+        }
+        None => {
+            tmp = std::env::temp_dir().join(format!("bench_walls_{}", std::process::id()));
+            std::fs::create_dir_all(&tmp)?;
+            tmp.clone()
+        }
+    };
+    let sampler = Sampler::start();
+    eprintln!(
+        "bench_walls: {} threads, room {room_name}, {points} points, files in {}",
+        rayon::current_num_threads(),
+        dir.display()
+    );
+
+    // Simulation and files (not part of the pipeline).
+    let t = Instant::now();
+    let design = design_ifc(&room).context("design IFC")?;
+    let step = ScanSpec::step_for_points(stations.len(), -60.0, points);
+    let s = scan(&room, &ScanSpec::new(stations, step));
+    let n = s.cloud.len();
+    let visible: Vec<bool> = (0..room.wall_count())
+        .map(|i| s.labels.iter().filter(|&&l| l == i as u32).count() > 20_000)
+        .collect();
+    let ply = dir.join("room.ply");
+    write_ply(&ply, &s.cloud, &PlyWriteOptions::default())?;
+    if keep.is_some() {
+        write_pcd(&dir.join("room.pcd"), &s.cloud, PcdEncoding::Binary)?;
+        std::fs::write(dir.join("design.ifc"), &design.text)?;
+    }
+    drop(s);
+    eprintln!(
+        "bench_walls: simulated and written in {:.1} s",
+        t.elapsed().as_secs_f64()
+    );
+
+    // The pipeline, end to end from the file.
+    let (model, _) = bimscan_bim::Model::from_bytes(design.text.as_bytes(), "design.ifc")
+        .context("reading the design IFC back")?;
+    let faces = DesignFace::from_model(&model, None);
+    let t0 = Instant::now();
+    let (cloud, _) = read_cloud(&ply).with_context(|| format!("reading {}", ply.display()))?;
+    let t_read = Instant::now();
+    let params = InspectParams::default();
+    let ins = inspect(&cloud, &faces, &Isometry3::identity(), &params)?;
+    let t_ins = Instant::now();
+    let out_dir = dir.join("out");
+    let written = output::write_all(&out_dir, &ins, "bench", params.flatness.tolerance_mm)?;
+    let corrections = asbuilt_corrections(&ins, &faces);
+    let (asbuilt, _) = bimscan_bim::asbuilt::correct_walls(&design.text, &corrections)?;
+    std::fs::write(out_dir.join("asbuilt.ifc"), asbuilt)?;
+    let t_end = Instant::now();
+
+    line(
+        n,
+        "read_ply",
+        (t_read - t0).as_secs_f64(),
+        sampler.peak_mb(t0, t_read),
+        "",
+    );
+    let tm = &ins.timings;
+    let sg = &tm.segment;
+    let mut a = t_read;
+    for (stage, secs, out) in [
+        (
+            "voxel_lod",
+            sg.voxel_s,
+            format!("{} LoD points", sg.lod_points),
+        ),
+        ("knn_normals", sg.normals_s, String::new()),
+        (
+            "region_growing",
+            sg.region_growing_s,
+            format!("{} regions", sg.regions),
+        ),
+        ("refit_merge_classify", sg.classify_s, String::new()),
+        ("assign_full_resolution", sg.assign_s, String::new()),
+        (
+            "flatness",
+            tm.flatness_s,
+            format!("{} walls", ins.walls.len()),
+        ),
+        ("match_dims_wireframe", tm.match_dims_s, String::new()),
+    ] {
+        let b = a + Duration::from_secs_f64(secs);
+        line(n, stage, secs, sampler.peak_mb(a, b), &out);
+        a = b;
+    }
+    line(
+        n,
+        "write_outputs_asbuilt",
+        (t_end - t_ins).as_secs_f64(),
+        sampler.peak_mb(t_ins, t_end),
+        &format!("{} files", written.len() + 1),
+    );
+    line(
+        n,
+        "total",
+        (t_end - t0).as_secs_f64(),
+        sampler.peak_mb(t0, t_end),
+        "read + inspect + write",
+    );
+
+    // Accuracy on the same run.
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    let mut matched = 0;
+    for w in &ins.walls {
+        let Some(i) = design
+            .wall_ids
+            .iter()
+            .position(|id| Some(id) == w.bim_id.as_ref())
+        else {
+            continue;
+        };
+        matched += 1;
+        let dev = w.deviation_mm.unwrap_or(f64::NAN);
+        worst.0 = worst
+            .0
+            .max((dev - truth::wall_offset(&room, i) * 1e3).abs());
+        worst.1 = worst
+            .1
+            .max((w.dims.length_m - truth::wall_length(&room, i)).abs() * 1e3);
+        if let Some(h) = w.dims.height_m {
+            worst.2 = worst.2.max((h - truth::clear_height(&room)).abs() * 1e3);
+        }
+    }
+    let visible_n = visible.iter().filter(|&&v| v).count();
+    eprintln!(
+        "bench_walls: {} walls, {matched} matched of {visible_n} visible; worst offset error {:.2} mm, length {:.2} mm, height {:.2} mm",
+        ins.walls.len(),
+        worst.0,
+        worst.1,
+        worst.2
+    );
+    if keep.is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    if matched != visible_n {
+        bail!("{matched} walls matched, {visible_n} visible");
+    }
+    Ok(())
+}
