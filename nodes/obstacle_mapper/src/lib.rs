@@ -8,12 +8,15 @@
 //! - [`mapper`]: the gate and the log-odds obstacle layer ([`ObstacleMapper`]).
 //! - [`blobs`]: obstacle blobs with footprints.
 //! - [`pipeline`]: scans + TF in arrival order → gate verdicts (node and offline tool).
+//! - [`offline`]: the pipeline over a recorded bag (`bimscan obstacles`).
 
 pub mod blobs;
 pub mod layer;
 pub mod mapper;
+pub mod offline;
 pub mod pipeline;
 pub mod raster;
+pub mod ros;
 pub mod tf;
 
 pub use blobs::Blob;

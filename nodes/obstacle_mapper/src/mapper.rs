@@ -43,6 +43,17 @@ pub struct MapperParams {
     pub gate_threshold: f64,
     /// ... and when at least this many returns are valid.
     pub min_valid_returns: usize,
+    /// Returns within this distance (m) of a wall surface constrain the pose along the
+    /// wall's normal (for the weakest-direction checks below).
+    pub near_wall_m: f64,
+    /// ... and the returns near walls must constrain every direction by at least this many
+    /// returns' worth (smallest eigenvalue of Σ n nᵀ): a scan that sees only walls parallel
+    /// to one direction cannot tell a shift along it.
+    pub min_constraint: f64,
+    /// ... and the wall-hit ratio of the weakest direction (returns weighted by how much
+    /// their wall's normal points along it) must be at least this: a shift along a
+    /// direction few walls face barely lowers the overall ratio but empties that one.
+    pub direction_threshold: f64,
     /// Returns farther than this (m) are used for the gate but not integrated: their
     /// endpoint error grows with range.
     pub max_integration_range_m: f64,
@@ -68,6 +79,9 @@ impl Default for MapperParams {
             gate_band: GateBand::Surface,
             gate_threshold: 0.75,
             min_valid_returns: 100,
+            near_wall_m: 0.15,
+            min_constraint: 30.0,
+            direction_threshold: 0.5,
             max_integration_range_m: 8.0,
             no_return_clear_m: 0.0,
             clear_margin_m: 0.04,
@@ -92,6 +106,15 @@ impl MapperParams {
         }
         if !(0.0..=1.0).contains(&self.gate_threshold) {
             return bad("gate_threshold", "must be within 0..=1");
+        }
+        if !(self.near_wall_m.is_finite() && self.near_wall_m > 0.0 && self.near_wall_m <= 2.0) {
+            return bad("near_wall_m", "must be within (0, 2] m");
+        }
+        if !(self.min_constraint.is_finite() && self.min_constraint >= 0.0) {
+            return bad("min_constraint", "must be a non-negative number");
+        }
+        if !(0.0..=1.0).contains(&self.direction_threshold) {
+            return bad("direction_threshold", "must be within 0..=1");
         }
         if !(self.max_integration_range_m.is_finite() && self.max_integration_range_m > 0.0) {
             return bad("max_integration_range_m", "must be a positive number");
@@ -158,6 +181,10 @@ pub struct GateResult {
     pub valid: usize,
     /// Returns on the wall band.
     pub on_wall: usize,
+    /// Returns' worth of constraint in the weakest direction (see `min_constraint`).
+    pub constraint: f64,
+    /// Wall-hit ratio of the weakest direction (see `direction_threshold`).
+    pub direction_ratio: f64,
     /// True when the scan was integrated.
     pub accepted: bool,
 }
@@ -182,6 +209,8 @@ pub struct ObstacleMapper {
     band: Vec<bool>,
     /// Cells whose returns count as on the wall for the ratio.
     gate_band: Vec<bool>,
+    /// Normal of the nearest wall surface for cells within `near_wall_m` of one.
+    normals: Vec<Option<[f32; 2]>>,
     layer: EvidenceLayer,
     stats: GateStats,
     endpoints: Vec<(f64, f64, Option<usize>, bool)>,
@@ -210,11 +239,13 @@ impl ObstacleMapper {
             GateBand::Surface => raster::wall_surface_band(&map, params.wall_band_m),
         };
         let layer = EvidenceLayer::new(g.len(), params.evidence);
+        let normals = raster::wall_normals(&map, params.near_wall_m);
         Ok(Self {
             params,
             map,
             band,
             gate_band,
+            normals,
             layer,
             stats: GateStats::default(),
             endpoints: Vec::new(),
@@ -277,6 +308,8 @@ impl ObstacleMapper {
         let (ox, oy) = (origin.x, origin.y);
         self.endpoints.clear();
         let mut on_wall = 0usize;
+        // Σ n nᵀ as [xx, xy, yy] over returns near walls and over those on the band.
+        let (mut near, mut on) = ([0.0f64; 3], [0.0f64; 3]);
         for (k, &r) in scan.ranges.iter().enumerate() {
             let angle = scan.angle_min as f64 + k as f64 * scan.angle_increment as f64;
             let valid = r.is_finite() && r >= scan.range_min && r <= scan.range_max;
@@ -291,8 +324,19 @@ impl ObstacleMapper {
             let p = map_t_laser
                 * Point3::new(reach.abs() * angle.cos(), reach.abs() * angle.sin(), 0.0);
             let cell = g.cell_of(p.x, p.y).map(|(c, rr)| rr * g.width + c);
-            if valid && cell.is_some_and(|i| self.gate_band[i]) {
-                on_wall += 1;
+            if let (true, Some(i)) = (valid, cell) {
+                let hit = self.gate_band[i];
+                on_wall += usize::from(hit);
+                if let Some([nx, ny]) = self.normals[i] {
+                    let (nx, ny) = (nx as f64, ny as f64);
+                    let w = [nx * nx, nx * ny, ny * ny];
+                    for k in 0..3 {
+                        near[k] += w[k];
+                        if hit {
+                            on[k] += w[k];
+                        }
+                    }
+                }
             }
             self.endpoints.push((p.x, p.y, cell, valid));
         }
@@ -302,8 +346,11 @@ impl ObstacleMapper {
         } else {
             on_wall as f64 / valid as f64
         };
-        let accepted =
-            valid >= self.params.min_valid_returns && ratio >= self.params.gate_threshold;
+        let (constraint, direction_ratio) = raster::weakest_direction(near, on);
+        let accepted = valid >= self.params.min_valid_returns
+            && ratio >= self.params.gate_threshold
+            && constraint >= self.params.min_constraint
+            && direction_ratio >= self.params.direction_threshold;
         self.stats.scans += 1;
         if accepted {
             self.stats.accepted += 1;
@@ -316,6 +363,8 @@ impl ObstacleMapper {
             ratio,
             valid,
             on_wall,
+            constraint,
+            direction_ratio,
             accepted,
         })
     }
@@ -347,8 +396,16 @@ impl ObstacleMapper {
             let (ex, ey) = (ox + (x - ox) * s, oy + (y - oy) * s);
             let layer = &mut self.layer;
             let band = &self.band;
+            // A ray shows free what it passes through. Cells are judged by their centre (the
+            // grid's meaning of a cell), so a ray clears a cell only when it crosses the disc
+            // inscribed in it: a ray grazing a curved or rotated obstacle crosses the free
+            // corners of the cells whose centre lies inside it, and must leave them be.
+            let (ux, uy) = ((x - ox) / d, (y - oy) / d);
+            let core = 0.5 * g.resolution;
             raster::traverse(&g, ox, oy, ex, ey, |i| {
-                if !band[i] {
+                let [cx, cy] = g.cell_center(i % g.width, i / g.width);
+                let off = ((cx - ox) * uy - (cy - oy) * ux).abs();
+                if off < core && !band[i] {
                     layer.miss(i);
                 }
                 true

@@ -1,6 +1,6 @@
 //! Grid primitives the mapper needs: the wall band and ray traversal.
 
-use bimscan_maps::grid::morphology::{dilate, Element, Mask};
+use bimscan_maps::grid::morphology::{dilate, distance_transform, Element, Mask};
 use bimscan_maps::grid::raycast::GridRay;
 use bimscan_maps::grid::{GridGeometry, OccupancyGrid};
 
@@ -28,6 +28,55 @@ pub fn wall_surface_band(map: &OccupancyGrid, radius_m: f64) -> Vec<bool> {
         .zip(&near_open.data)
         .map(|(&a, &b)| a && b)
         .collect()
+}
+
+/// Per cell within `radius_m` of a wall surface (either side), the unit normal of the
+/// nearest wall surface pointing into free space; `None` elsewhere. From the gradient of the
+/// signed distance (distance to the walls outside them, minus the distance to free space
+/// inside them): a return near a wall constrains the pose along this normal only.
+pub fn wall_normals(map: &OccupancyGrid, radius_m: f64) -> Vec<Option<[f32; 2]>> {
+    let g = map.geometry;
+    let occupied = Mask::occupied(map);
+    let out = distance_transform(&occupied);
+    let inside = distance_transform(&occupied.not());
+    let sdf: Vec<f32> = out.iter().zip(&inside).map(|(a, b)| a - b).collect();
+    let r = (radius_m / g.resolution) as f32;
+    let (w, h) = (g.width, g.height);
+    (0..g.len())
+        .map(|i| {
+            if !(sdf[i].abs() <= r + 0.5) {
+                return None;
+            }
+            let (c, row) = (i % w, i / w);
+            let at = |c: usize, r: usize| sdf[r * w + c];
+            // Central differences, one-sided at the grid edge.
+            let gx = at((c + 1).min(w - 1), row) - at(c.saturating_sub(1), row);
+            let gy = at(c, (row + 1).min(h - 1)) - at(c, row.saturating_sub(1));
+            let n = gx.hypot(gy);
+            (n.is_finite() && n > 1e-6).then(|| [gx / n, gy / n])
+        })
+        .collect()
+}
+
+/// How well returns with normals summed into `near = Σ n nᵀ` (and `on`, the same over the
+/// returns on the wall band) pin the pose: the smallest eigenvalue of `near` (returns'
+/// worth of constraint in the weakest direction) and the smallest ratio `uᵀ on u / uᵀ near u`
+/// over directions `u` (the wall-hit ratio of the weakest direction).
+pub fn weakest_direction(near: [f64; 3], on: [f64; 3]) -> (f64, f64) {
+    let [a, b, c] = near; // [[a, b], [b, c]]
+    let tr = a + c;
+    let det = a * c - b * b;
+    let lambda_min = 0.5 * (tr - (tr * tr - 4.0 * det).max(0.0).sqrt());
+    if !(det > 1e-9) {
+        return (lambda_min.max(0.0), 0.0);
+    }
+    // det(on - μ near) = 0: det(near) μ² - t μ + det(on) = 0.
+    let [p, q, r] = on;
+    let t = p * c + r * a - 2.0 * q * b;
+    let det_on = p * r - q * q;
+    let disc = (t * t - 4.0 * det * det_on).max(0.0).sqrt();
+    let mu_min = (t - disc) / (2.0 * det);
+    (lambda_min, mu_min.clamp(0.0, 1.0))
 }
 
 /// Visits the cells a segment from `(x0, y0)` to `(x1, y1)` (world metres) crosses, in order,
@@ -83,6 +132,37 @@ mod tests {
         let surface = wall_surface_band(&m, 0.1);
         let marked: Vec<usize> = (0..20).filter(|&c| surface[row + c]).collect();
         assert_eq!(marked, vec![9, 10, 14, 15]);
+    }
+
+    #[test]
+    fn normals_point_into_free_space_and_weak_directions_are_found() {
+        let mut m = OccupancyGrid::filled(geom(20, 20), FREE);
+        for r in 0..20 {
+            for c in 10..13 {
+                m.set(c, r, OCCUPIED);
+            }
+        }
+        let n = wall_normals(&m, 0.2);
+        // Left of the wall the normal points to -x, right of it to +x, far away: none.
+        let left = n[5 * 20 + 8].unwrap();
+        assert!(
+            (left[0] + 1.0).abs() < 1e-6 && left[1].abs() < 1e-6,
+            "{left:?}"
+        );
+        let right = n[5 * 20 + 14].unwrap();
+        assert!((right[0] - 1.0).abs() < 1e-6, "{right:?}");
+        assert!(n[5 * 20 + 2].is_none());
+        // 100 returns on walls facing x, 40 facing y: the y direction is the weakest.
+        let near = [100.0, 0.0, 40.0];
+        let (l, mu) = weakest_direction(near, near);
+        assert!((l - 40.0).abs() < 1e-9 && (mu - 1.0).abs() < 1e-9);
+        // A shift along y takes the y-facing returns off the band: that direction's ratio
+        // drops to 10 %, while the overall ratio is still (90 + 4) / 140 = 67 %.
+        let (_, mu) = weakest_direction(near, [90.0, 0.0, 4.0]);
+        assert!((mu - 0.1).abs() < 1e-9, "{mu}");
+        // Only one wall direction: no constraint across it.
+        let (l, mu) = weakest_direction([100.0, 0.0, 0.0], [100.0, 0.0, 0.0]);
+        assert!(l.abs() < 1e-9 && mu == 0.0);
     }
 
     #[test]

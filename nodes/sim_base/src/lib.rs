@@ -6,12 +6,16 @@
 //! - [`plan`]: clearance and A* paths for the footprint.
 //! - [`sim`]: motion at Ridgeback limits, odometry drift, localization faults, scans.
 //! - [`laser`]: the UST-10LX model.
+//! - [`scenario`]: one YAML file with map, hidden obstacles, people, start, route and parameters.
+//! - [`record`]: ticks as ROS messages, and a whole drive written to MCAP.
 //!
 //! Deterministic: the same seed, world and goals give the same ticks.
 
 pub mod laser;
 pub mod plan;
+pub mod record;
 pub mod robot;
+pub mod scenario;
 pub mod sim;
 pub mod world;
 

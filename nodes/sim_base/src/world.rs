@@ -157,8 +157,8 @@ impl Walker {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldSpec {
-    /// Hidden static obstacles.
-    #[serde(default)]
+    /// Hidden static obstacles, each a one-key map (`- box: {...}`, `- cylinder: {...}`).
+    #[serde(default, with = "serde_yaml::with::singleton_map_recursive")]
     pub obstacles: Vec<Shape>,
     /// A Nav2 map (YAML) on the same grid whose occupied cells are extra hidden obstacles.
     #[serde(default)]

@@ -1,20 +1,21 @@
-//! A drive of the simulated Ridgeback through the FZK-Haus ground floor with hidden
-//! obstacles, fed to the mapper exactly as the node would see it (scans + TF), with the
-//! ground truth kept beside it for scoring.
+//! Simulated drives (scenario files in `launch_configs/params/sim_base_*.yaml`) fed to the
+//! mapper exactly as the node would see them (scans + TF), and the scoring against the
+//! hidden world: gate rates from the TF pose error at each stamp, obstacle precision and
+//! recall within one cell.
 #![allow(dead_code)]
 
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::collections::HashMap;
 use std::path::PathBuf;
 
-use bimscan_maps::grid::{nav2, OccupancyGrid};
-use bimscan_obstacle_mapper::{MapperParams, ObstacleMapper, Outcome, OwnedScan, ScanPipeline};
-use bimscan_sim_base::{
-    drive_route, LocalizationFault, Pose2, RobotModel, Shape, SimParams, Simulator, Tick, Walker,
-    World, WorldSpec,
+use bimscan_maps::grid::OccupancyGrid;
+use bimscan_obstacle_mapper::{
+    MapperParams, ObstacleMapper, Outcome, OwnedScan, ScanPipeline, TfBuffer,
 };
+use bimscan_sim_base::scenario::Scenario;
+use bimscan_sim_base::{drive_route, Pose2, RobotModel, Simulator, Tick, Walker, World};
 
-/// `<workspace>/../shared/data`.
-pub fn data_dir() -> PathBuf {
+/// The workspace root.
+pub fn repo_root() -> PathBuf {
     let mut d = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     while !d.join("Cargo.lock").exists() {
         assert!(
@@ -23,130 +24,66 @@ pub fn data_dir() -> PathBuf {
             env!("CARGO_MANIFEST_DIR")
         );
     }
-    d.join("../shared/data")
+    d
 }
 
-/// The reference BIM map of the FZK-Haus ground floor (14 x 12 m at 5 cm).
-pub fn fzk_map() -> OccupancyGrid {
-    let p = data_dir().join("ifc/reference/AC20-FZK-Haus/00_Erdgeschoss.yaml");
-    nav2::read_map(&p).unwrap_or_else(|e| panic!("reference map missing: {e}"))
+/// A scenario from `launch_configs/params/`.
+pub fn scenario(file: &str) -> Scenario {
+    let p = repo_root().join("launch_configs/params").join(file);
+    Scenario::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// Hidden obstacles, all at least 0.3 m across, away from the walls.
-pub fn hidden_obstacles() -> Vec<Shape> {
-    vec![
-        Shape::Box {
-            center: [4.0, 1.6],
-            size: [0.6, 0.4],
-            yaw: 0.0,
-        },
-        Shape::Cylinder {
-            center: [7.6, 2.6],
-            radius: 0.2,
-        },
-        Shape::Box {
-            center: [10.2, 1.4],
-            size: [0.3, 0.3],
-            yaw: 0.0,
-        },
-        Shape::Box {
-            center: [9.7, 7.2],
-            size: [0.8, 0.5],
-            yaw: 0.5,
-        },
-        Shape::Box {
-            center: [8.6, 9.6],
-            size: [0.4, 0.4],
-            yaw: 0.3,
-        },
-    ]
+/// The FZK-Haus ground floor: 5 hidden obstacles, a person, 10 faults (seed 7).
+pub fn fzk() -> Scenario {
+    scenario("sim_base_fzk.yaml")
 }
 
-/// A person crossing the big room while the robot drives there.
-pub fn person() -> Walker {
-    Walker {
-        from: [1.2, 3.0],
-        to: [6.0, 3.3],
-        speed: 1.2,
-        radius: 0.15,
-        start_s: 2.0,
-        end_s: Some(14.0),
+/// The simulator for a scenario, optionally without its people or faults, or another seed.
+pub fn simulator(s: &Scenario, people: bool, faults: bool, seed: Option<u64>) -> Simulator {
+    let mut s = s.clone();
+    if !people {
+        s.file.world.people.clear();
     }
+    if !faults {
+        s.file.sim.faults.clear();
+    }
+    if let Some(seed) = seed {
+        s.file.sim.seed = seed;
+    }
+    s.simulator().expect("start pose free")
 }
 
-/// The planned route: the big room, the corridor, the east room and back. (The Ridgeback's
-/// 0.96 x 0.80 m footprint cannot turn from the 1.15 m corridor into the 0.9 m doors of
-/// the north rooms, so the route stays out of them.)
-pub fn route() -> Vec<Pose2> {
-    vec![
-        Pose2::new(2.5, 2.0, 0.0),
-        Pose2::new(6.0, 0.9, 0.0),
-        Pose2::new(9.0, 2.4, 0.0),
-        Pose2::new(10.6, 3.2, FRAC_PI_2),
-        Pose2::new(9.5, 5.2, PI),
-        Pose2::new(9.9, 9.0, FRAC_PI_2),
-        Pose2::new(8.4, 6.0, -FRAC_PI_2),
-        Pose2::new(5.7, 5.1, PI),
-        Pose2::new(2.1, 5.1, PI),
-        Pose2::new(3.0, 2.8, -FRAC_PI_2),
-        Pose2::new(1.2, 1.0, -FRAC_PI_2),
-    ]
+/// Drives the scenario's route.
+pub fn drive(sim: &mut Simulator, s: &Scenario) -> Vec<Tick> {
+    drive_route(sim, &s.route(), 120.0).expect("route driven")
 }
 
-/// Faults of at least 10 cm or 3°, each for 1.5 s, every 5 s of the drive.
-pub fn faults() -> Vec<LocalizationFault> {
-    let f = |start_s: f64, dx_m: f64, dy_m: f64, dyaw_deg: f64| LocalizationFault {
-        start_s,
-        duration_s: 1.5,
-        dx_m,
-        dy_m,
-        dyaw_deg,
-    };
-    vec![
-        f(4.0, 0.10, 0.0, 0.0),
-        f(9.0, 0.0, -0.10, 0.0),
-        f(14.0, 0.0, 0.0, 3.0),
-        f(19.0, -0.08, 0.08, 0.0),
-        f(24.0, 0.0, 0.0, -3.5),
-        f(29.0, 0.12, 0.05, 1.0),
-        f(34.0, 0.0, 0.12, 0.0),
-        f(39.0, 0.0, 0.0, 4.0),
-        f(44.0, -0.10, 0.0, -1.0),
-        f(49.0, 0.0, 0.0, 3.0),
-    ]
+/// Drives the scenario with its people and faults, checking that the base never got
+/// stuck and that the drive outlasted the last fault.
+pub fn drive_checked(s: &Scenario) -> (Simulator, Vec<Tick>) {
+    let mut sim = simulator(s, true, true, None);
+    let ticks = drive(&mut sim, s);
+    assert!(!sim.was_blocked(), "the base got stuck");
+    let last_fault = s
+        .file
+        .sim
+        .faults
+        .iter()
+        .map(|f| f.start_s + f.duration_s)
+        .fold(0.0, f64::max);
+    let duration = ticks.last().expect("ticks").t;
+    assert!(
+        duration > last_fault,
+        "drive of {duration:.1} s ends before the last fault ({last_fault:.1} s)"
+    );
+    (sim, ticks)
 }
 
-/// The simulator for the scenario.
-pub fn simulator(with_person: bool, faults: Vec<LocalizationFault>, seed: u64) -> Simulator {
-    let spec = WorldSpec {
-        obstacles: hidden_obstacles(),
-        obstacle_layer: None,
-        people: if with_person { vec![person()] } else { vec![] },
-    };
-    let world = World::new(fzk_map(), spec, std::path::Path::new(".")).expect("world");
-    let robot = RobotModel::ridgeback("front_laser").expect("urdf");
-    let params = SimParams {
-        seed,
-        faults,
-        ..SimParams::default()
-    };
-    Simulator::new(world, robot, params, Pose2::new(1.2, 1.0, 0.0)).expect("start pose free")
-}
-
-/// Drives the route.
-pub fn drive(sim: &mut Simulator) -> Vec<Tick> {
-    drive_route(sim, &route(), 120.0).expect("route driven")
-}
-
-/// One scan's fate with its ground truth.
-#[derive(Debug, Clone)]
-pub struct Scored {
-    /// The gate's verdict.
-    pub outcome: Outcome,
-    /// Position error of the base pose TF gives at the scan stamp (m).
-    pub err_m: f64,
-    /// Heading error (degrees).
-    pub err_deg: f64,
+/// Replays a drive with the default parameters and scores it (set `BIMSCAN_DEBUG_GATE` to
+/// a path for the per-scan table, `BIMSCAN_DEBUG_MISSES` for missed cells).
+pub fn replay_and_evaluate(s: &Scenario, sim: &Simulator, ticks: &[Tick]) -> DriveResult {
+    let (pipe, outcomes) = replay(ticks, sim.robot(), MapperParams::default(), s.map.clone());
+    evaluate(ticks, &outcomes, &pipe.mapper, sim.world(), sim.robot())
 }
 
 /// Feeds the ticks to a pipeline as the node would receive them.
@@ -155,45 +92,19 @@ pub fn replay(
     robot: &RobotModel,
     params: MapperParams,
     map: OccupancyGrid,
-) -> (ScanPipeline, Vec<Scored>) {
-    let laser = robot.laser_frame.clone();
+) -> (ScanPipeline, Vec<Outcome>) {
     let mapper = ObstacleMapper::new(map, params).expect("mapper");
     let mut pipe = ScanPipeline::new(mapper, 10.0, 0.1, 0.2);
     for s in &robot.statics {
         pipe.add_transform(&s.parent, &s.child, 0.0, s.transform, true)
             .unwrap();
     }
-    let mut truth = std::collections::HashMap::new();
-    let mut scored = Vec::new();
-    // Label each verdict when it is produced, while TF still holds its stamp.
-    let label = |pipe: &ScanPipeline, truth: &std::collections::HashMap<i64, Pose2>, o: Outcome| {
-        let stamp = o.stamp();
-        let truth = truth[&((stamp * 1e6).round() as i64)];
-        let believed = pipe
-            .tf
-            .lookup("map", "base_link", stamp)
-            .map(|t| Pose2::from_iso(&t))
-            .unwrap_or(Pose2::new(f64::NAN, f64::NAN, f64::NAN));
-        let err_m = (believed.x - truth.x).hypot(believed.y - truth.y);
-        let d = (believed.yaw - truth.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        Scored {
-            outcome: o,
-            err_m,
-            err_deg: d.abs().to_degrees(),
-        }
-    };
+    let mut out = Vec::new();
     for t in ticks {
-        truth.insert((t.t * 1e6).round() as i64, t.true_pose);
-        let out = feed(&mut pipe, t, &laser);
-        for o in out {
-            scored.push(label(&pipe, &truth, o));
-        }
+        out.extend(feed(&mut pipe, t, &robot.laser_frame));
     }
-    for o in pipe.flush() {
-        scored.push(label(&pipe, &truth, o));
-    }
-    (pipe, scored)
+    out.extend(pipe.flush());
+    (pipe, out)
 }
 
 /// Hands one tick to the pipeline as the node receives it: `map → odom` when the localizer
@@ -221,6 +132,120 @@ pub fn feed(pipe: &mut ScanPipeline, t: &Tick, laser: &str) -> Vec<Outcome> {
         ranges: t.ranges.clone(),
     }));
     out
+}
+
+fn key(stamp: f64) -> i64 {
+    (stamp * 1e6).round() as i64
+}
+
+/// Per scan stamp: position (m) and heading (deg) error of the base pose the TF the mapper
+/// sees gives (localizer `map → odom` interpolated, as the pipeline looks it up) against the
+/// ground truth.
+pub fn pose_errors(ticks: &[Tick]) -> HashMap<i64, (f64, f64)> {
+    let mut tf = TfBuffer::new(1e9, 0.1);
+    for t in ticks {
+        if let Some(m) = t.map_t_odom {
+            tf.insert("map", "odom", t.t, m.iso(), false).unwrap();
+        }
+        tf.insert("odom", "base_link", t.t, t.odom_pose.iso(), false)
+            .unwrap();
+    }
+    ticks
+        .iter()
+        .map(|t| {
+            let believed = tf
+                .lookup("map", "base_link", t.t)
+                .map(|b| Pose2::from_iso(&b))
+                .unwrap_or(Pose2::new(f64::NAN, f64::NAN, f64::NAN));
+            let truth = t.true_pose;
+            let d = (believed.yaw - truth.yaw + std::f64::consts::PI)
+                .rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            (
+                key(t.t),
+                (
+                    (believed.x - truth.x).hypot(believed.y - truth.y),
+                    d.abs().to_degrees(),
+                ),
+            )
+        })
+        .collect()
+}
+
+/// How the gate did against the pose errors.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct GateScore {
+    /// Scans with an error of ≥ 10 cm or ≥ 3°.
+    pub faulty: usize,
+    /// Of those, rejected.
+    pub faulty_rejected: usize,
+    /// Scans with an error < 3 cm and < 1°.
+    pub good: usize,
+    /// Of those, accepted.
+    pub good_accepted: usize,
+    /// Scans TF could not place.
+    pub skipped: usize,
+    /// Lowest ratio of a well-localized scan and its stamp.
+    pub worst_good: (f64, f64),
+    /// Highest ratio of a faulty scan and its stamp.
+    pub best_faulty: (f64, f64),
+}
+
+impl GateScore {
+    /// Share of faulty scans rejected.
+    pub fn rejected_rate(&self) -> f64 {
+        self.faulty_rejected as f64 / self.faulty.max(1) as f64
+    }
+    /// Share of well-localized scans accepted.
+    pub fn accepted_rate(&self) -> f64 {
+        self.good_accepted as f64 / self.good.max(1) as f64
+    }
+}
+
+/// Scores gate verdicts with [`pose_errors`].
+pub fn gate_score(outcomes: &[Outcome], errors: &HashMap<i64, (f64, f64)>) -> GateScore {
+    let mut s = GateScore {
+        worst_good: (f64::INFINITY, 0.0),
+        best_faulty: (f64::NEG_INFINITY, 0.0),
+        ..Default::default()
+    };
+    for o in outcomes {
+        let Outcome::Gated(g) = o else {
+            s.skipped += 1;
+            continue;
+        };
+        let (err_m, err_deg) = errors[&key(g.stamp)];
+        if err_m >= 0.10 || err_deg >= 3.0 {
+            s.faulty += 1;
+            s.faulty_rejected += usize::from(!g.accepted);
+            if g.ratio > s.best_faulty.0 {
+                s.best_faulty = (g.ratio, g.stamp);
+            }
+        } else if err_m < 0.03 && err_deg < 1.0 {
+            s.good += 1;
+            s.good_accepted += usize::from(g.accepted);
+            if g.ratio < s.worst_good.0 {
+                s.worst_good = (g.ratio, g.stamp);
+            }
+        }
+    }
+    s
+}
+
+/// Accepted ticks only (for [`true_hits`]).
+pub fn accepted_ticks(ticks: &[Tick], outcomes: &[Outcome]) -> Vec<Tick> {
+    let accepted: std::collections::HashSet<i64> = outcomes
+        .iter()
+        .filter_map(|o| match o {
+            Outcome::Gated(g) if g.accepted => Some(key(g.stamp)),
+            _ => None,
+        })
+        .collect();
+    ticks
+        .iter()
+        .filter(|t| accepted.contains(&key(t.t)))
+        .cloned()
+        .collect()
 }
 
 /// Precision/recall of the obstacle cells against the hidden world, within one cell.
@@ -257,28 +282,35 @@ impl Score {
     }
 }
 
-/// Scores the mapper against the world; `seen` marks hidden cells the true rays hit.
-pub fn score(pipe: &ScanPipeline, world: &World, seen: &[u32]) -> Score {
+/// True when `mask` holds a cell within one cell (8-neighbourhood) of cell `i`.
+pub fn near(g: &bimscan_maps::grid::GridGeometry, mask: &[bool], i: usize) -> bool {
+    let (c, r) = ((i % g.width) as isize, (i / g.width) as isize);
+    (-1..=1).any(|dy| {
+        (-1..=1).any(|dx| {
+            let (nc, nr) = (c + dx, r + dy);
+            nc >= 0
+                && nr >= 0
+                && (nc as usize) < g.width
+                && (nr as usize) < g.height
+                && mask[nr as usize * g.width + nc as usize]
+        })
+    })
+}
+
+/// Scores `map_updated` (against the mapper's BIM map) with the world; `seen` marks hidden
+/// cells the true rays hit in accepted scans.
+pub fn score(
+    map_updated: &OccupancyGrid,
+    mapper: &ObstacleMapper,
+    world: &World,
+    seen: &[u32],
+) -> Score {
     let g = world.geometry();
-    let (map_updated, _) = pipe.mapper.map_updated();
-    let base = pipe.mapper.map();
+    let base = mapper.map();
     let detected: Vec<bool> = (0..g.len())
         .map(|i| map_updated.data[i] >= 65 && base.data[i] < 65)
         .collect();
     let hidden = world.hidden_cells();
-    let near = |mask: &[bool], i: usize| {
-        let (c, r) = ((i % g.width) as isize, (i / g.width) as isize);
-        (-1..=1).any(|dy| {
-            (-1..=1).any(|dx| {
-                let (nc, nr) = (c + dx, r + dy);
-                nc >= 0
-                    && nr >= 0
-                    && (nc as usize) < g.width
-                    && (nr as usize) < g.height
-                    && mask[nr as usize * g.width + nc as usize]
-            })
-        })
-    };
     let mut s = Score {
         detected: 0,
         true_positive: 0,
@@ -291,15 +323,15 @@ pub fn score(pipe: &ScanPipeline, world: &World, seen: &[u32]) -> Score {
     for i in 0..g.len() {
         if detected[i] {
             s.detected += 1;
-            s.true_positive += usize::from(near(&hidden, i));
+            s.true_positive += usize::from(near(&g, &hidden, i));
             s.on_walls += usize::from(base.data[i] >= 65);
         }
         if hidden[i] {
             s.hidden += 1;
-            let found = near(&detected, i);
+            let found = near(&g, &detected, i);
             s.hidden_found += usize::from(found);
             // Visible: hit in at least 1 s worth of scans (the mapper's persistence).
-            if seen[i] >= 40 && !pipe.mapper.in_wall_band(i) {
+            if seen[i] >= 40 && !mapper.in_wall_band(i) {
                 s.visible += 1;
                 s.visible_found += usize::from(found);
                 if !found && std::env::var_os("BIMSCAN_DEBUG_MISSES").is_some() {
@@ -307,11 +339,19 @@ pub fn score(pipe: &ScanPipeline, world: &World, seen: &[u32]) -> Score {
                     println!(
                         "missed ({x:.3}, {y:.3}) seen {} log-odds {:.2} obstacle {} {:?}",
                         seen[i],
-                        pipe.mapper.layer().log_odds(i),
-                        pipe.mapper.layer().is_obstacle(i),
-                        pipe.mapper.layer().hit_span(i)
+                        mapper.layer().log_odds(i),
+                        mapper.layer().is_obstacle(i),
+                        mapper.layer().hit_span(i)
                     );
                 }
+            }
+        }
+    }
+    if std::env::var_os("BIMSCAN_DEBUG_MISSES").is_some() {
+        for i in 0..g.len() {
+            if detected[i] && !near(&g, &hidden, i) {
+                let [x, y] = g.cell_center(i % g.width, i / g.width);
+                println!("false positive ({x:.3}, {y:.3})");
             }
         }
     }
@@ -343,4 +383,160 @@ pub fn true_hits(ticks: &[Tick], robot: &RobotModel, world: &World) -> Vec<u32> 
         }
     }
     n
+}
+
+/// Detected cells along a person's walk (within their radius + 10 cm) that are not hidden
+/// obstacles: what a passing person left behind.
+pub fn cells_on_walk(
+    map_updated: &OccupancyGrid,
+    base: &OccupancyGrid,
+    world: &World,
+    p: &Walker,
+) -> usize {
+    let g = world.geometry();
+    let hidden = world.hidden_cells();
+    (0..g.len())
+        .filter(|&i| map_updated.data[i] >= 65 && base.data[i] < 65 && !near(&g, &hidden, i))
+        .filter(|&i| {
+            let [x, y] = g.cell_center(i % g.width, i / g.width);
+            let (dx, dy) = (p.to[0] - p.from[0], p.to[1] - p.from[1]);
+            let s = (((x - p.from[0]) * dx + (y - p.from[1]) * dy) / (dx * dx + dy * dy))
+                .clamp(0.0, 1.0);
+            (x - p.from[0] - s * dx).hypot(y - p.from[1] - s * dy) < p.radius + 0.1
+        })
+        .count()
+}
+
+/// The Done-when figures of one drive, printed and asserted by the tests.
+#[derive(Debug)]
+pub struct DriveResult {
+    /// Gate.
+    pub gate: GateScore,
+    /// Obstacles.
+    pub score: Score,
+    /// Cells left by walking people.
+    pub on_walks: usize,
+    /// Hidden obstacles without a blob over them.
+    pub obstacles_without_blob: Vec<String>,
+}
+
+/// Scores a finished run.
+pub fn evaluate(
+    ticks: &[Tick],
+    outcomes: &[Outcome],
+    mapper: &ObstacleMapper,
+    world: &World,
+    robot: &RobotModel,
+) -> DriveResult {
+    let errors = pose_errors(ticks);
+    let gate = gate_score(outcomes, &errors);
+    if let Some(path) = std::env::var_os("BIMSCAN_DEBUG_GATE") {
+        // Per-scan table for inspection: verdict, ratio, pose error, true pose.
+        let mut table =
+            String::from("stamp,ratio,valid,constraint,dir_ratio,accepted,err_m,err_deg,x,y,yaw\n");
+        let truth: HashMap<i64, Pose2> = ticks.iter().map(|t| (key(t.t), t.true_pose)).collect();
+        for o in outcomes {
+            if let Outcome::Gated(g) = o {
+                let (m, d) = errors[&key(g.stamp)];
+                let p = truth[&key(g.stamp)];
+                table.push_str(&format!(
+                    "{:.3},{:.4},{},{:.1},{:.3},{},{m:.4},{d:.3},{:.2},{:.2},{:.1}\n",
+                    g.stamp,
+                    g.ratio,
+                    g.valid,
+                    g.constraint,
+                    g.direction_ratio,
+                    u8::from(g.accepted),
+                    p.x,
+                    p.y,
+                    p.yaw.to_degrees()
+                ));
+            }
+        }
+        std::fs::write(path, table).unwrap();
+    }
+    let seen = true_hits(&accepted_ticks(ticks, outcomes), robot, world);
+    let (map_updated, blobs) = mapper.map_updated();
+    let score = score(&map_updated, mapper, world, &seen);
+    let on_walks = world
+        .people
+        .iter()
+        .map(|p| cells_on_walk(&map_updated, mapper.map(), world, p))
+        .sum();
+    let obstacles_without_blob = world
+        .obstacles
+        .iter()
+        .filter(|o| {
+            let c = match o {
+                bimscan_sim_base::Shape::Box { center, .. }
+                | bimscan_sim_base::Shape::Cylinder { center, .. } => *center,
+            };
+            !blobs.iter().any(|b| {
+                let [x0, y0, x1, y1] = b.bounds;
+                c[0] >= x0 - 0.1 && c[0] <= x1 + 0.1 && c[1] >= y0 - 0.1 && c[1] <= y1 + 0.1
+            })
+        })
+        .map(|o| format!("{o:?}"))
+        .collect();
+    DriveResult {
+        gate,
+        score,
+        on_walks,
+        obstacles_without_blob,
+    }
+}
+
+/// Prints and asserts the issue's Done-when figures; `min_accepted` is the share of
+/// well-localized scans that must be accepted (the issue: 0.95).
+pub fn assert_done_when(name: &str, r: &DriveResult, min_accepted: f64) {
+    let (g, s) = (&r.gate, &r.score);
+    println!(
+        "{name}: faulty {} rejected {:.2} % (highest ratio {:.3} at {:.2} s); well-localized {} accepted {:.2} % (lowest ratio {:.3} at {:.2} s); skipped {}",
+        g.faulty,
+        100.0 * g.rejected_rate(),
+        g.best_faulty.0,
+        g.best_faulty.1,
+        g.good,
+        100.0 * g.accepted_rate(),
+        g.worst_good.0,
+        g.worst_good.1,
+        g.skipped
+    );
+    println!(
+        "{name}: {s:?} precision {:.3} recall {:.3} footprint recall {:.3}; cells from people {}",
+        s.precision(),
+        s.recall(),
+        s.footprint_recall(),
+        r.on_walks
+    );
+    assert_eq!(g.skipped, 0, "{name}: scans TF could not place");
+    assert!(
+        g.faulty > 200,
+        "{name}: too few faulty scans to judge: {}",
+        g.faulty
+    );
+    assert!(
+        g.rejected_rate() >= 0.99,
+        "{name}: faulty scans rejected {:.2} %",
+        100.0 * g.rejected_rate()
+    );
+    assert!(
+        g.accepted_rate() >= min_accepted,
+        "{name}: well-localized scans accepted {:.2} %",
+        100.0 * g.accepted_rate()
+    );
+    assert_eq!(s.on_walls, 0, "{name}: detections on walls");
+    assert!(s.visible > 50, "{name}: {s:?}");
+    assert!(
+        s.precision() >= 0.95,
+        "{name}: precision {:.3}",
+        s.precision()
+    );
+    assert!(s.recall() >= 0.95, "{name}: recall {:.3}", s.recall());
+    assert_eq!(r.on_walks, 0, "{name}: cells left by walking people");
+    assert!(
+        r.obstacles_without_blob.is_empty(),
+        "{name}: no blob at {:?}",
+        r.obstacles_without_blob
+    );
 }
