@@ -38,6 +38,12 @@ pub struct RansacParams {
     pub score_sample: usize,
     /// Random seed: the same input gives the same result.
     pub seed: u64,
+    /// Fits whose inlier normals crowd into two narrow angle windows more than this fraction
+    /// are flat faces touched by a cylinder (wall-floor corners, beam and tray edges), not
+    /// pipes; see [`normal_concentration`]. 1.0 disables the test.
+    pub max_normal_concentration: f64,
+    /// Half-width of those windows (degrees), a little above the normal-estimation noise.
+    pub concentration_window_deg: f64,
 }
 
 impl Default for RansacParams {
@@ -53,6 +59,8 @@ impl Default for RansacParams {
             fixed_radius: None,
             score_sample: 1500,
             seed: 7,
+            max_normal_concentration: 0.6,
+            concentration_window_deg: 3.0,
         }
     }
 }
@@ -149,6 +157,18 @@ pub fn check_params(p: &RansacParams) -> Result<(), String> {
     }
     if let Some(r) = p.fixed_radius {
         pos("fixed_radius", r)?;
+    }
+    if !(p.max_normal_concentration > 0.0 && p.max_normal_concentration <= 1.0) {
+        return Err(format!(
+            "max_normal_concentration = {} must be in (0, 1]",
+            p.max_normal_concentration
+        ));
+    }
+    if !(p.concentration_window_deg >= 0.5 && p.concentration_window_deg <= 45.0) {
+        return Err(format!(
+            "concentration_window_deg = {} must be in [0.5, 45]",
+            p.concentration_window_deg
+        ));
     }
     Ok(())
 }
@@ -274,6 +294,60 @@ pub fn refine(
     })
 }
 
+/// Fraction of the inliers whose normals fall into the two densest windows of `window_deg`
+/// half-width in the angle the normal makes around the axis. A pipe's normals turn evenly
+/// over the seen arc, so any two narrow windows hold few of them; flat faces that a cylinder
+/// only touches keep one normal each, so one or two windows hold nearly all points.
+pub fn normal_concentration(
+    cyl: &Cylinder,
+    points: &[Point3<f64>],
+    normals: &[Vector3<f64>],
+    inliers: &[usize],
+    window_deg: f64,
+) -> f64 {
+    const BINS: usize = 360;
+    let (e1, e2) = perpendicular_basis(&cyl.axis);
+    let mut hist = [0usize; BINS];
+    let mut n = 0usize;
+    for &k in inliers {
+        let q = points[k] - cyl.point;
+        let radial = q - cyl.axis.into_inner() * q.dot(&cyl.axis);
+        // Unoriented normals: flip to the radial side before taking the angle.
+        let nk = if normals[k].dot(&radial) < 0.0 {
+            -normals[k]
+        } else {
+            normals[k]
+        };
+        let (x, y) = (nk.dot(&e1), nk.dot(&e2));
+        if x == 0.0 && y == 0.0 {
+            continue;
+        }
+        let deg = y.atan2(x).to_degrees().rem_euclid(360.0);
+        hist[(deg as usize).min(BINS - 1)] += 1;
+        n += 1;
+    }
+    if n == 0 {
+        return 1.0;
+    }
+    let w = window_deg.round().max(0.0) as usize;
+    let mut taken = 0usize;
+    for _ in 0..2 {
+        let window = |c: usize, h: &[usize; BINS]| {
+            (0..=2 * w)
+                .map(|d| h[(c + BINS * 2 + d - w) % BINS])
+                .sum::<usize>()
+        };
+        let Some(best) = (0..BINS).max_by_key(|&c| window(c, &hist)) else {
+            break;
+        };
+        taken += window(best, &hist);
+        for d in 0..=2 * w {
+            hist[(best + BINS * 2 + d - w) % BINS] = 0;
+        }
+    }
+    taken as f64 / n as f64
+}
+
 /// Orthonormal pair perpendicular to `a`.
 pub fn perpendicular_basis(a: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let helper = if a.x.abs() < 0.6 {
@@ -368,7 +442,9 @@ fn gauss_newton(
 }
 
 /// Repeatedly extracts cylinders from one segment, removing the inliers each time, until no
-/// more cylinder with `min_inliers` support is found. Deterministic for a given `p.seed` and
+/// more cylinder with `min_inliers` support is found. Fits that fail the flat-face test
+/// ([`normal_concentration`] above `max_normal_concentration`) are not returned, but their
+/// inliers are removed too (they are explained, as faces), so the search goes on past them. Deterministic for a given `p.seed` and
 /// `segment_key` (so tiles processed in parallel give the same result as sequentially).
 pub fn extract_cylinders(
     points: &[Point3<f64>],
@@ -382,12 +458,21 @@ pub fn extract_cylinders(
     let mut remaining: Vec<usize> = (0..points.len()).collect();
     let mut out = Vec::new();
     let mut failures = 0;
-    while remaining.len() >= p.min_inliers && out.len() < max_cylinders && failures < 2 {
+    let mut rejected = 0;
+    while remaining.len() >= p.min_inliers && out.len() + rejected < max_cylinders && failures < 2 {
         let pts: Vec<Point3<f64>> = remaining.iter().map(|&i| points[i]).collect();
         let nrm: Vec<Vector3<f64>> = remaining.iter().map(|&i| normals[i]).collect();
         match fit_cylinder(&pts, &nrm, p, &mut rng) {
             Some(mut fit) => {
                 failures = 0;
+                let face = p.max_normal_concentration < 1.0
+                    && normal_concentration(
+                        &fit.cylinder,
+                        &pts,
+                        &nrm,
+                        &fit.inliers,
+                        p.concentration_window_deg,
+                    ) > p.max_normal_concentration;
                 let mut taken = vec![false; pts.len()];
                 for &k in &fit.inliers {
                     taken[k] = true;
@@ -399,7 +484,11 @@ pub fn extract_cylinders(
                     .filter(|(_, t)| !**t)
                     .map(|(i, _)| *i)
                     .collect();
-                out.push(fit);
+                if face {
+                    rejected += 1;
+                } else {
+                    out.push(fit);
+                }
             }
             None => failures += 1,
         }
@@ -504,6 +593,67 @@ mod tests {
             (radii[0] - 0.03).abs() < 0.001 && (radii[1] - 0.08).abs() < 0.001,
             "{radii:?}"
         );
+    }
+
+    /// A wall-floor corner (two faces at 90°, normals with 1° noise) sampled densely.
+    fn corner(seed: u64) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, 1f64.to_radians()).unwrap();
+        let mut pts = Vec::new();
+        let mut nrm = Vec::new();
+        for _ in 0..6000 {
+            let (x, u) = (rng.gen_range(0.0..2.0), rng.gen_range(0.0..0.4));
+            let jitter = Vector3::new(
+                noise.sample(&mut rng),
+                noise.sample(&mut rng),
+                noise.sample(&mut rng),
+            );
+            if rng.gen_bool(0.5) {
+                pts.push(Point3::new(x, u, 0.0));
+                nrm.push((Vector3::z() + jitter).normalize());
+            } else {
+                pts.push(Point3::new(x, 0.0, u));
+                nrm.push((Vector3::y() + jitter).normalize());
+            }
+        }
+        (pts, nrm)
+    }
+
+    #[test]
+    fn a_corner_between_two_faces_is_not_a_pipe() {
+        let (pts, nrm) = corner(9);
+        // Without the flat-face test RANSAC does find cylinders tangent to both faces...
+        let off = RansacParams {
+            max_normal_concentration: 1.0,
+            ..Default::default()
+        };
+        let fits = extract_cylinders(&pts, &nrm, &off, 1, 10);
+        assert!(!fits.is_empty(), "the corner must tempt the RANSAC");
+        let conc = normal_concentration(&fits[0].cylinder, &pts, &nrm, &fits[0].inliers, 3.0);
+        assert!(conc > 0.8, "{conc}");
+        // ...and the test rejects every one of them.
+        let fits = extract_cylinders(&pts, &nrm, &RansacParams::default(), 1, 10);
+        assert!(
+            fits.is_empty(),
+            "{:?}",
+            fits.iter().map(|f| f.cylinder).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn normals_of_a_pipe_are_spread_over_its_arc() {
+        // A 90° arc is about what a scanner sees of a pipe close to a wall.
+        let (pts, nrm, truth) = synthetic(0.03, 0.001, 3000, std::f64::consts::FRAC_PI_2, 10);
+        let all: Vec<usize> = (0..pts.len()).collect();
+        let conc = normal_concentration(&truth, &pts, &nrm, &all, 3.0);
+        assert!(conc < 0.2, "{conc}");
+        let fit = fit_cylinder(
+            &pts,
+            &nrm,
+            &RansacParams::default(),
+            &mut ChaCha8Rng::seed_from_u64(11),
+        );
+        assert!(fit.is_some());
     }
 
     #[test]

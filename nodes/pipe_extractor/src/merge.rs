@@ -173,10 +173,17 @@ mod tests {
             pipe(3, [0.0, 0.16, 3.0], [5.0, 0.16, 3.0], 0.05), // 6 cm gap to the first: a neighbour
         ];
         let merged = merge_pipes(pieces, &MergeParams::default());
-        assert_eq!(merged.len(), 2);
-        let long = &merged[0];
-        assert!((long.length() - 5.0).abs() < 0.01, "{}", long.length());
-        assert_eq!(long.inliers, 300);
+        assert_eq!(merged.len(), 2, "{merged:?}");
+        // Both results are 5 m long, so pick them by their lateral position, not by rank.
+        let joined = merged.iter().find(|p| p.start[1].abs() < 0.01).unwrap();
+        assert!((joined.length() - 5.0).abs() < 0.01, "{}", joined.length());
+        assert_eq!(joined.inliers, 300);
+        let neighbour = merged
+            .iter()
+            .find(|p| (p.start[1] - 0.16).abs() < 1e-9)
+            .unwrap();
+        assert_eq!(neighbour.inliers, 100);
+        assert!(!mergeable(&merged[0], &merged[1], &MergeParams::default()));
     }
 
     #[test]

@@ -30,7 +30,6 @@ impl View {
 struct Frame {
     min: (f64, f64),
     scale: f64,
-    w: u32,
     h: u32,
 }
 
@@ -118,12 +117,7 @@ fn render(view: View, cloud: &[Point3<f32>], out: &RunOutput) -> RgbImage {
     let scale = (SIZE - 20) as f64 / span;
     let w = ((hi.0 - lo.0) * scale) as u32 + 20;
     let h = ((hi.1 - lo.1) * scale) as u32 + 20;
-    let f = Frame {
-        min: lo,
-        scale,
-        w,
-        h,
-    };
+    let f = Frame { min: lo, scale, h };
     let mut img = RgbImage::from_pixel(w.max(20), h.max(20), Rgb([255, 255, 255]));
     for uv in us.iter().take(cloud.len()) {
         let (x, y) = f.px(*uv);

@@ -221,6 +221,101 @@ pub fn score(
     }
 }
 
+/// Why a predicted pipe matches no true pipe, for diagnosis: the nearest true pipe (by the
+/// mean distance of the predicted end points from its axis) with the first rule it fails, the
+/// nearest elbow corner and the nearest obstacle surface.
+pub fn explain(pred: &Pipe, scene: &Scene) -> String {
+    let mid = nalgebra::center(&pred.start_point(), &pred.end_point());
+    let axis_dist = |t: &TruePipe, p: &Point3<f64>| {
+        let ts = Point3::from(t.start);
+        let ta: Vector3<f64> = (Point3::from(t.end) - ts).normalize();
+        let q = p - ts;
+        (q - ta * q.dot(&ta)).norm()
+    };
+    let near = scene
+        .pipes
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            (
+                0.5 * (axis_dist(t, &pred.start_point()) + axis_dist(t, &pred.end_point())),
+                i,
+            )
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = format!(
+        "pred {} r={:.1}mm len={:.2}m inliers={} rms={:.1}mm mid=({:.2},{:.2},{:.2})",
+        pred.id,
+        pred.radius * 1000.0,
+        pred.length(),
+        pred.inliers,
+        pred.rms_mm,
+        mid.x,
+        mid.y,
+        mid.z
+    );
+    if let Some((d, i)) = near {
+        let t = &scene.pipes[i];
+        let ts = Point3::from(t.start);
+        let ta: Vector3<f64> = (Point3::from(t.end) - ts).normalize();
+        let angle = ta
+            .dot(&pred.direction())
+            .abs()
+            .clamp(0.0, 1.0)
+            .acos()
+            .to_degrees();
+        let (a, b) = (
+            (pred.start_point() - ts).dot(&ta),
+            (pred.end_point() - ts).dot(&ta),
+        );
+        out += &format!(
+            "; nearest true pipe {i} (r={:.1}mm): mean end offset {:.1}mm, angle {:.1}deg, \
+             extent [{:.2},{:.2}] of [0,{:.2}]",
+            t.radius * 1000.0,
+            d * 1000.0,
+            angle,
+            a.min(b),
+            a.max(b),
+            (Point3::from(t.end) - ts).norm()
+        );
+    }
+    if let Some((d, i)) = scene
+        .elbows
+        .iter()
+        .enumerate()
+        .map(|(i, e)| ((Point3::from(e.corner) - mid).norm(), i))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+    {
+        out += &format!("; elbow {i} corner {:.2}m away", d);
+    }
+    if let Some((d, i)) = scene
+        .obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| (box_distance(o, &mid), i))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+    {
+        out += &format!("; {} {i} surface {:.3}m away", scene.obstacles[i].kind, d);
+    }
+    out
+}
+
+/// Distance from `p` to the surface of an (unrotated, yaw ignored) obstacle box.
+fn box_distance(o: &crate::sim::Obstacle, p: &Point3<f64>) -> f64 {
+    let mut outside = 0.0f64;
+    let mut inside = f64::INFINITY;
+    for k in 0..3 {
+        let d = (p[k] - o.center[k]).abs() - o.half_extents[k];
+        outside += d.max(0.0).powi(2);
+        inside = inside.min(-d);
+    }
+    if outside > 0.0 {
+        outside.sqrt()
+    } else {
+        inside.max(0.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,6 +3,7 @@
 
 use bimscan_pipe_extractor::config::load_pipeline;
 use bimscan_pipe_extractor::eval::evaluate;
+use bimscan_pipe_extractor::score::explain;
 use bimscan_pipe_extractor::sim::{ScanSettings, Scene};
 
 #[test]
@@ -20,6 +21,12 @@ fn plant_room_at_sigma_2mm_meets_the_acceptance_figures() {
     let ev = evaluate(&scene, &settings, &p, dir.path(), false).unwrap();
     let s = &ev.score;
     eprintln!("{}", serde_json::to_string_pretty(s).unwrap());
+    let explained: Vec<String> = s
+        .false_positives
+        .iter()
+        .filter_map(|id| ev.output.network.pipes.iter().find(|p| p.id == *id))
+        .map(|p| explain(p, &scene))
+        .collect();
     assert!(
         s.visible_pipes >= 15,
         "scene must have enough visible pipes: {}",
@@ -33,9 +40,9 @@ fn plant_room_at_sigma_2mm_meets_the_acceptance_figures() {
     );
     assert!(
         s.precision >= 0.95,
-        "straight precision {:.3} (false positives {:?})",
+        "straight precision {:.3} (false positives {:#?})",
         s.precision,
-        s.false_positives
+        explained
     );
     assert!(s.visible_elbows >= 5, "{}", s.visible_elbows);
     assert!(s.elbow_recall >= 0.90, "elbow recall {:.3}", s.elbow_recall);

@@ -4,6 +4,7 @@
 
 use bimscan_pipe_extractor::config::load_pipeline;
 use bimscan_pipe_extractor::eval::evaluate;
+use bimscan_pipe_extractor::score::explain;
 use bimscan_pipe_extractor::sim::{ScanSettings, Scene};
 
 fn main() -> anyhow::Result<()> {
@@ -46,6 +47,11 @@ fn main() -> anyhow::Result<()> {
     );
     for s in &ev.output.timings {
         eprintln!("  {:<70} {:>8.3} s", s.stage, s.seconds);
+    }
+    for id in &ev.score.false_positives {
+        if let Some(pipe) = ev.output.network.pipes.iter().find(|p| p.id == *id) {
+            eprintln!("false positive: {}", explain(pipe, &scene));
+        }
     }
     println!("{}", serde_json::to_string_pretty(&ev.score)?);
     Ok(())
