@@ -38,8 +38,9 @@ PYEOF
 then
   "$PY" -m pip install --quiet -r "$ROOT/tests/requirements.txt" || { echo "pip install failed"; exit 1; }
 fi
-echo "peers: $("$PY" -c 'import cyclonedds, mcap, mcap_ros2, rosbags; print("cyclonedds", cyclonedds.__version__, "rosbags ok")')" \
+peers=$("$PY" -c "import cyclonedds, mcap, mcap_ros2, rosbags, ifcopenshell; from importlib.metadata import version as v; print(*(n + ' ' + v(n) for n in ('cyclonedds', 'mcap', 'mcap-ros2-support', 'rosbags', 'ifcopenshell')))") \
   || { echo "pinned peers not importable"; exit 1; }
+echo "peers: $peers"
 
 step "2/4 cargo build --workspace --all-targets"
 cargo build --workspace --all-targets || { echo "BUILD FAILED"; exit 1; }

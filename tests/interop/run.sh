@@ -27,6 +27,8 @@ PYDIR=$ROOT/tests/interop/py
 pass=0; fail=0; domain=40
 check() {
   local name=$1; shift
+  # BIMSCAN_CHECKS=REGEX runs only the checks whose name matches (for iterating on one)
+  if [ -n "${BIMSCAN_CHECKS:-}" ] && ! [[ $name =~ $BIMSCAN_CHECKS ]]; then return 0; fi
   domain=$((domain + 1))
   if ROS_DOMAIN_ID=$domain "$@" >"$LOGS/$name.log" 2>&1; then
     echo "PASS $name"; pass=$((pass + 1))

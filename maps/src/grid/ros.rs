@@ -55,12 +55,17 @@ pub fn from_msg(msg: &GridMsg) -> Result<OccupancyGrid, RosGridError> {
         geometry: GridGeometry {
             width: msg.info.width as usize,
             height: msg.info.height as usize,
-            // f32 on the wire: round to 1e-9 m so 0.05 comes back as 0.05, not 0.0500000007.
-            resolution: (f64::from(msg.info.resolution) * 1e9).round() / 1e9,
+            resolution: f32_as_decimal(msg.info.resolution),
             origin: [msg.info.origin.position.x, msg.info.origin.position.y],
         },
         data: msg.data.clone(),
     })
+}
+
+/// The f64 of the shortest decimal that reads back as `value`: the resolution is f32 on
+/// the wire, and 0.05 must come back as 0.05, not 0.0500000007.
+fn f32_as_decimal(value: f32) -> f64 {
+    value.to_string().parse().unwrap_or(f64::from(value))
 }
 
 #[cfg(test)]

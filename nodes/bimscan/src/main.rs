@@ -33,6 +33,10 @@ enum Command {
     Obstacles(cmd::obstacles::Args),
     /// rosbag2-compatible MCAP tools: info, convert, record, play.
     Bag(cmd::bag::Args),
+    /// Call a ROS 2 service with a YAML request, like `ros2 service call`.
+    Call(cmd::call::Args),
+    /// Send an action goal and follow its feedback, like `ros2 action send_goal --feedback`.
+    SendGoal(cmd::call::GoalArgs),
     /// Start the nodes of a launch file.
     Launch(cmd::launch::Args),
     /// The main job on the bundled default site, end to end.
@@ -50,6 +54,8 @@ fn main() -> std::process::ExitCode {
         Command::Merge(a) => cmd::merge::run(a),
         Command::Obstacles(a) => cmd::obstacles::run(a),
         Command::Bag(a) => cmd::bag::run(a),
+        Command::Call(a) => cmd::call::run(a),
+        Command::SendGoal(a) => cmd::call::send_goal(a),
         Command::Launch(a) => cmd::launch::run(a),
         Command::Demo(a) => cmd::demo::run(a),
     };

@@ -8,6 +8,7 @@
 
 pub mod icp;
 pub mod merge;
+pub mod store;
 
 pub use merge::{
     merge_stations, MergeError, MergeParams, MergeResult, StationAlignment, StationCloud,

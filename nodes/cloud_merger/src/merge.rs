@@ -82,8 +82,11 @@ impl Default for MergeParams {
             schedule: vec![0.5, 0.2, 0.08, 0.03],
             refinement_rounds: 1,
             min_overlap: 0.1,
-            max_correction_m: 0.5,
-            max_correction_deg: 10.0,
+            // The prior is the robot's localization on the BIM map, good to a few cm and
+            // tenths of a degree; a larger "correction" is ICP sliding along a corridor or
+            // locking onto the wrong wall in a low-overlap station, not a better pose.
+            max_correction_m: 0.15,
+            max_correction_deg: 3.0,
             output_voxel_m: 0.0,
         }
     }
@@ -121,6 +124,22 @@ impl MergeParams {
                 "schedule",
                 format!("{:?}", self.schedule),
                 "must be distances in (0, 10] m",
+            );
+        }
+        if !(self.max_correction_m.is_finite() && (0.0..=10.0).contains(&self.max_correction_m)) {
+            return bad(
+                "max_correction_m",
+                self.max_correction_m.to_string(),
+                "must be 0..=10 m",
+            );
+        }
+        if !(self.max_correction_deg.is_finite()
+            && (0.0..=180.0).contains(&self.max_correction_deg))
+        {
+            return bad(
+                "max_correction_deg",
+                self.max_correction_deg.to_string(),
+                "must be 0..=180 degrees",
             );
         }
         if !(0.0..=1.0).contains(&self.min_overlap) {
@@ -325,7 +344,8 @@ pub fn merge_stations(
         for i in 1..stations.len() {
             let target = build_target(&regs, &poses, (0..stations.len()).filter(|&j| j != i))?;
             let r = align(&regs[i].points, &target, &poses[i], &icp);
-            let (ok, note) = judge(&r, &priors[i], params);
+            // A refused refinement keeps the sequential pass's pose and its verdict.
+            let (ok, _) = judge(&r, &priors[i], params);
             if ok {
                 poses[i] = r.pose;
                 outcome[i] = (r, true, None);

@@ -376,6 +376,8 @@ pub fn open_and_build(
     Ok((model, maps, warnings, summary))
 }
 
+pub mod ros;
+
 /// Converts a grid to the row-major i8 cells of nav_msgs/OccupancyGrid (same layout).
 pub fn occupancy_cells(grid: &OccupancyGrid) -> &[i8] {
     &grid.data

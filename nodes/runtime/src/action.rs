@@ -272,6 +272,34 @@ impl Node {
         Ok(())
     }
 
+    /// Waits until the action's goal service is matched, then `settle` longer so the
+    /// server's result and feedback sides have matched too; false on timeout.
+    pub fn wait_for_action_server<G, R, F>(
+        &self,
+        client: &ActionClient<G, R, F>,
+        timeout: Duration,
+        settle: Duration,
+    ) -> bool
+    where
+        G: Serialize + DeserializeOwned + Clone + 'static,
+        R: Serialize + DeserializeOwned + Clone + 'static,
+        F: Serialize + DeserializeOwned + 'static,
+    {
+        let found = self.with_raw(|raw| {
+            smol::block_on(smol::future::or(
+                async {
+                    client.inner.goal_client().wait_for_service(raw).await;
+                    true
+                },
+                async {
+                    smol::Timer::after(timeout).await;
+                    false
+                },
+            ))
+        });
+        found && shutdown::sleep_unless_shutdown(settle)
+    }
+
     /// A client of action `name`.
     pub fn create_action_client<G, R, F>(&self, name: &str) -> Result<ActionClient<G, R, F>>
     where

@@ -75,7 +75,7 @@ pub use node::{Node, NodeBuilder, Publisher, Subscription};
 pub use params::{FromParam, NodeParams, ParamValue, Params};
 pub use qos::Qos;
 pub use ros2_client::ServiceMapping;
-pub use service::ServiceClient;
+pub use service::{ServiceClient, MAX_SERVICE_REPLY_BYTES};
 pub use settings::{DdsSettings, DiscoveryRange};
 pub use shutdown::{request_shutdown, shutdown_requested};
 

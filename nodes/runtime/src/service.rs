@@ -42,6 +42,15 @@ where
     name: String,
 }
 
+/// Largest service reply, in serialized bytes, that RustDDS 0.15.1 puts on the wire intact.
+///
+/// A larger reply is sent as DATA_FRAG submessages carrying the reply's inline QoS, and those
+/// datagrams are malformed (Cyclone DDS drops them as "malformed packet"; RustDDS's own debug
+/// assertion on the message size fires, see the workspace Cargo.toml). Measured here with a
+/// 90 kB nav_msgs/GetMap reply; topics of any size are not affected. Servers whose replies
+/// can be large must answer with a smaller reply and point to a topic instead.
+pub const MAX_SERVICE_REPLY_BYTES: usize = 60_000;
+
 impl<Req, Resp> ServiceClient<Req, Resp>
 where
     Req: Serialize + DeserializeOwned + Clone + 'static,

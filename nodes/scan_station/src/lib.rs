@@ -8,6 +8,8 @@
 //! range noise, so the whole graph runs without hardware.
 
 pub mod driver;
+pub mod ros;
+pub mod scene;
 pub mod settings;
 pub mod simulator;
 pub mod store;

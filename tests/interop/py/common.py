@@ -35,3 +35,22 @@ TILES = qos(True, False, 16)          # /cloud_tile
 def report(ok, what):
     print(("PASS " if ok else "FAIL ") + what, flush=True)
     return ok
+
+
+def service_endpoints(dp, service, req_type, resp_type, timeout):
+    """Request writer, reply reader and client guid of a service called the way
+    rmw_cyclonedds does (rq/<svc>Request, rr/<svc>Reply); None when the server does not
+    show up within `timeout` seconds."""
+    import time
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    w = DataWriter(dp, Topic(dp, f"rq/{service}Request", req_type, qos=DEFAULT), qos=DEFAULT)
+    r = DataReader(dp, Topic(dp, f"rr/{service}Reply", resp_type, qos=DEFAULT), qos=DEFAULT)
+    t0 = time.time()
+    while not (w.get_matched_subscriptions() and r.get_matched_publications()):
+        if time.time() - t0 > timeout:
+            return None
+        time.sleep(0.05)
+    time.sleep(0.5)  # let the server's reply writer match our reader too
+    return w, r, w.get_instance_handle() & 0xFFFFFFFFFFFFFFFF

@@ -12,27 +12,19 @@ import sys
 import time
 
 from cyclonedds.domain import DomainParticipant
-from cyclonedds.pub import DataWriter
-from cyclonedds.sub import DataReader
-from cyclonedds.topic import Topic
 
-from common import DEFAULT, DOMAIN
+from common import DOMAIN, service_endpoints
 from reference import ref_map
 from ros_types import GetMap_Request_, GetMap_Response_
 
 service, calls, timeout = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
 expect_fail = "--expect-fail" in sys.argv
 dp = DomainParticipant(DOMAIN)
-w = DataWriter(dp, Topic(dp, f"rq/{service}Request", GetMap_Request_, qos=DEFAULT), qos=DEFAULT)
-r = DataReader(dp, Topic(dp, f"rr/{service}Reply", GetMap_Response_, qos=DEFAULT), qos=DEFAULT)
-guid = w.get_instance_handle() & 0xFFFFFFFFFFFFFFFF
-t0 = time.time()
-while not (w.get_matched_subscriptions() and r.get_matched_publications()):
-    if time.time() - t0 > timeout:
-        print("py-getmap-client: FAIL service not found", flush=True)
-        sys.exit(1)
-    time.sleep(0.05)
-time.sleep(0.5)  # let the server's reply writer match our reader too
+ends = service_endpoints(dp, service, GetMap_Request_, GetMap_Response_, timeout)
+if ends is None:
+    print("py-getmap-client: FAIL service not found", flush=True)
+    sys.exit(1)
+w, r, guid = ends
 good = 0
 want = ref_map()
 for seq in range(1, calls + 1):

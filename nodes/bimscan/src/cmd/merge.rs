@@ -3,10 +3,8 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use bimscan_cloud_merger::{merge_stations, MergeParams, StationCloud};
-use bimscan_maps::cloud::io::ply::{write_ply, PlyWriteOptions};
-use bimscan_maps::cloud::io::read_cloud;
-use bimscan_scan_station::ScanStore;
+use bimscan_cloud_merger::store::merge_store as merge_scan_store;
+use bimscan_cloud_merger::MergeParams;
 
 /// Arguments of `bimscan merge`.
 #[derive(Debug, clap::Args)]
@@ -34,50 +32,8 @@ pub fn merge_store(args: &Args) -> anyhow::Result<PathBuf> {
         None => MergeParams::default(),
     };
     params.output_voxel_m = args.voxel;
-    let store = ScanStore::open(&args.store)?;
-    let records = store.records()?;
-    anyhow::ensure!(
-        !records.is_empty(),
-        "{}: the scan store holds no stations",
-        args.store.display()
-    );
-    let mut stations = Vec::with_capacity(records.len());
-    for r in &records {
-        let (cloud, report) = read_cloud(&r.uri)
-            .with_context(|| format!("station {}: reading {}", r.station_id, r.uri))?;
-        anyhow::ensure!(
-            cloud.len() as u64 == r.point_count,
-            "station {}: {} holds {} points, the record says {} ({report:?})",
-            r.station_id,
-            r.uri,
-            cloud.len(),
-            r.point_count
-        );
-        stations.push(StationCloud {
-            id: r.station_id.clone(),
-            cloud,
-            prior: r.isometry(),
-        });
-    }
-    let started = std::time::Instant::now();
-    let result = merge_stations(&stations, &params)?;
-    std::fs::create_dir_all(&args.output)
-        .with_context(|| format!("creating {}", args.output.display()))?;
-    let ply = args.output.join("site.ply");
-    write_ply(&ply, &result.cloud, &PlyWriteOptions::default())
-        .with_context(|| format!("writing {}", ply.display()))?;
-    let report = serde_json::json!({
-        "frame": "map",
-        "cloud": ply.to_string_lossy(),
-        "points": result.cloud.len(),
-        "seconds": started.elapsed().as_secs_f64(),
-        "stations": result.stations,
-    });
-    std::fs::write(
-        args.output.join("merge.json"),
-        serde_json::to_string_pretty(&report)?,
-    )?;
-    for s in &result.stations {
+    let merged = merge_scan_store(&args.store, &params, &args.output)?;
+    for s in &merged.result.stations {
         println!(
             "merge: {} corrected by {:.1} mm / {:.3} deg, overlap {:.0} %, rms {:.1} mm{}",
             s.id,
@@ -93,11 +49,11 @@ pub fn merge_store(args: &Args) -> anyhow::Result<PathBuf> {
     }
     println!(
         "merge: {} points -> {} in {:.1} s",
-        result.cloud.len(),
-        ply.display(),
-        started.elapsed().as_secs_f64()
+        merged.result.cloud.len(),
+        merged.ply.display(),
+        merged.seconds
     );
-    Ok(ply)
+    Ok(merged.ply)
 }
 
 /// Runs `bimscan merge`.

@@ -2,6 +2,7 @@
 
 pub mod bag;
 pub mod bag_dds;
+pub mod call;
 pub mod demo;
 pub mod launch;
 pub mod map;

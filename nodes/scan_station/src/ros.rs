@@ -1,0 +1,214 @@
+//! ROS messages of the station workflow: the `bimscan_msgs/ScanStation` action goal to a
+//! [`StationRequest`], workflow phases to feedback phases, and a persisted
+//! [`StationRecord`] to the `bimscan_msgs/CloudRef` that announces it.
+
+use bimscan_msgs::bimscan_msgs::{CloudRef, ScanStationFeedback, ScanStationGoal};
+use bimscan_msgs::builtin_interfaces::Time;
+use bimscan_msgs::geometry_msgs::{Point, Pose, Quaternion};
+use bimscan_msgs::sensor_msgs::PointField;
+use bimscan_msgs::std_msgs::Header;
+
+use crate::workflow::{Progress, ScanPhase, StationRequest};
+use crate::{scanner_pose, ScanSettings, StationRecord};
+
+/// A goal that cannot be run as asked.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GoalError {
+    /// The pose is not usable.
+    #[error("goal pose: {0}")]
+    Pose(String),
+    /// A setting the scanner model does not offer.
+    #[error("goal settings: {0}")]
+    Settings(String),
+}
+
+/// The scan request for `goal`: the scanner stands `mount_height_m` above the goal pose
+/// (given in `expected_frame`, usually `map`); settings come from the goal over `base`.
+pub fn request_from_goal(
+    goal: &ScanStationGoal,
+    base: &ScanSettings,
+    mount_height_m: f64,
+    expected_frame: &str,
+) -> Result<StationRequest, GoalError> {
+    let frame = &goal.pose.header.frame_id;
+    if !frame.is_empty() && frame != expected_frame {
+        return Err(GoalError::Pose(format!(
+            "frame {frame:?}, but stations are given in {expected_frame:?}"
+        )));
+    }
+    let p = &goal.pose.pose;
+    if ![p.position.x, p.position.y, p.position.z]
+        .iter()
+        .all(|v| v.is_finite())
+    {
+        return Err(GoalError::Pose("position is not finite".into()));
+    }
+    let yaw = p
+        .orientation
+        .yaw()
+        .ok_or_else(|| GoalError::Pose("orientation is not a unit quaternion".into()))?;
+    let (h0, h1) = (goal.horizontal_start_deg, goal.horizontal_end_deg);
+    if !(h0 == 0.0 && h1 == 360.0) {
+        return Err(GoalError::Settings(format!(
+            "horizontal range {h0}..{h1} deg: only full 0..360 deg scans are offered"
+        )));
+    }
+    let settings = ScanSettings {
+        resolution: u32::from(goal.resolution_divider),
+        quality: u32::from(goal.quality),
+        color: goal.color,
+        ..base.clone()
+    };
+    settings
+        .validate()
+        .map_err(|e| GoalError::Settings(e.to_string()))?;
+    Ok(StationRequest {
+        station_id: goal.station_id.clone(),
+        scanner_pose: scanner_pose(
+            p.position.x,
+            p.position.y,
+            yaw,
+            p.position.z + mount_height_m,
+        ),
+        settings,
+    })
+}
+
+/// The action feedback for a workflow progress report (the action's PHASE_* constants).
+pub fn feedback(p: Progress) -> ScanStationFeedback {
+    let phase = match p.phase {
+        ScanPhase::Configuring | ScanPhase::Levelling => 1, // SETTLING
+        ScanPhase::Scanning => 2,                           // SCANNING
+        ScanPhase::Imaging => 3,                            // COLOR
+        ScanPhase::Transferring => 4,                       // DOWNLOADING
+        ScanPhase::Saving | ScanPhase::Done => 5,           // CONVERTING
+    };
+    ScanStationFeedback {
+        phase,
+        percent: p.percent,
+    }
+}
+
+/// The CloudRef announcing a persisted station: the file, its frame and its pose in
+/// `parent_frame`, counts, bounds and fields.
+pub fn cloud_ref(record: &StationRecord, parent_frame: &str) -> CloudRef {
+    let [x, y, z, qx, qy, qz, qw] = record.pose;
+    let secs = record.started_unix_s.max(0.0);
+    let fields = record
+        .fields
+        .iter()
+        .enumerate()
+        .map(|(k, name)| PointField {
+            name: name.clone(),
+            offset: 4 * k as u32,
+            datatype: 7, // FLOAT32, as the PLY stores them
+            count: 1,
+        })
+        .collect();
+    let b = |v: [f32; 3]| Point {
+        x: f64::from(v[0]),
+        y: f64::from(v[1]),
+        z: f64::from(v[2]),
+    };
+    CloudRef {
+        header: Header {
+            stamp: Time {
+                sec: secs.trunc() as i32,
+                nanosec: (secs.fract() * 1e9) as u32,
+            },
+            frame_id: parent_frame.to_string(),
+        },
+        uri: format!("file://{}", record.uri),
+        format: "ply".into(),
+        frame_id: record.frame_id.clone(),
+        pose: Pose {
+            position: Point { x, y, z },
+            orientation: Quaternion {
+                x: qx,
+                y: qy,
+                z: qz,
+                w: qw,
+            },
+        },
+        point_count: record.point_count,
+        bounds_min: b(record.bounds_min),
+        bounds_max: b(record.bounds_max),
+        fields,
+        sha256: String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bimscan_msgs::geometry_msgs::PoseStamped;
+
+    fn goal() -> ScanStationGoal {
+        ScanStationGoal {
+            station_id: "s01".into(),
+            pose: PoseStamped {
+                header: Header {
+                    frame_id: "map".into(),
+                    ..Default::default()
+                },
+                pose: Pose {
+                    position: Point {
+                        x: 2.0,
+                        y: 3.0,
+                        z: 0.0,
+                    },
+                    orientation: Quaternion::from_yaw(0.5),
+                },
+            },
+            resolution_divider: 16,
+            quality: 2,
+            horizontal_end_deg: 360.0,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn goals_become_requests_or_named_refusals() {
+        let r = request_from_goal(&goal(), &ScanSettings::default(), 1.3, "map").unwrap();
+        assert_eq!(r.settings.resolution, 16);
+        assert_eq!(r.settings.quality, 2);
+        let t = r.scanner_pose.translation;
+        assert_eq!([t.x, t.y, t.z], [2.0, 3.0, 1.3]);
+        assert!((r.scanner_pose.rotation.angle() - 0.5).abs() < 1e-12);
+
+        let mut g = goal();
+        g.pose.header.frame_id = "odom".into();
+        assert!(matches!(
+            request_from_goal(&g, &ScanSettings::default(), 1.3, "map"),
+            Err(GoalError::Pose(m)) if m.contains("odom")
+        ));
+        let mut g = goal();
+        g.resolution_divider = 3;
+        assert!(matches!(
+            request_from_goal(&g, &ScanSettings::default(), 1.3, "map"),
+            Err(GoalError::Settings(_))
+        ));
+        let mut g = goal();
+        g.horizontal_end_deg = 180.0;
+        assert!(request_from_goal(&g, &ScanSettings::default(), 1.3, "map").is_err());
+        let mut g = goal();
+        g.pose.pose.position.x = f64::NAN;
+        assert!(request_from_goal(&g, &ScanSettings::default(), 1.3, "map").is_err());
+    }
+
+    #[test]
+    fn phases_map_to_the_action_constants() {
+        let f = |phase| {
+            feedback(Progress {
+                phase,
+                percent: 10.0,
+            })
+            .phase
+        };
+        assert_eq!(f(ScanPhase::Levelling), 1);
+        assert_eq!(f(ScanPhase::Scanning), 2);
+        assert_eq!(f(ScanPhase::Imaging), 3);
+        assert_eq!(f(ScanPhase::Transferring), 4);
+        assert_eq!(f(ScanPhase::Done), 5);
+    }
+}
