@@ -102,7 +102,7 @@ assert n == counts, (n, counts)
 print("recording decodes identically with mcap-ros2-support and rosbags")
 PYEOF
   # play into a fresh listener: the latched /map and /tf_static come from the bag
-  bg "$BIMSCAN" bag play "$bag" --topics /map /tf_static /chatter /tf --linger 8 --wait-for-subscribers 0
+  bg "$BIMSCAN" bag play "$bag" --topics /map /tf_static /chatter /tf --linger 8 --wait-for-subscribers 20
   local p=$!; sleep 1
   timeout 60 "$DEMO" listener --ros-args -p expect:=10 -p timeout_s:=15 -p check_service:=false \
     -p check_action:=false; local r=$?
