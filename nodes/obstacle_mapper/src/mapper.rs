@@ -1,7 +1,7 @@
 //! The obstacle mapper: gate each scan by its wall-hit ratio, integrate the accepted ones.
 
 use bimscan_maps::grid::{OccupancyGrid, OCCUPIED};
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::blobs::{self, Blob};
@@ -50,9 +50,10 @@ pub struct MapperParams {
     /// returns' worth (smallest eigenvalue of Σ n nᵀ): a scan that sees only walls parallel
     /// to one direction cannot tell a shift along it.
     pub min_constraint: f64,
-    /// ... and the wall-hit ratio of the weakest direction (returns weighted by how much
-    /// their wall's normal points along it) must be at least this: a shift along a
-    /// direction few walls face barely lowers the overall ratio but empties that one.
+    /// ... and the wall-hit ratio of the weakest pose direction (x, y, heading: returns
+    /// weighted by how much that motion moves them across their wall) must be at least
+    /// this: a shift along a direction few walls face, or a turn seen mostly by near
+    /// returns, barely lowers the overall ratio but empties that direction's.
     pub direction_threshold: f64,
     /// Returns farther than this (m) are used for the gate but not integrated: their
     /// endpoint error grows with range.
@@ -175,7 +176,8 @@ pub struct Scan<'a> {
 pub struct GateResult {
     /// Header stamp in seconds.
     pub stamp: f64,
-    /// Returns within the wall band / valid returns (0 with no valid return).
+    /// Returns within the wall band / valid returns not on an established obstacle (0 with
+    /// none).
     pub ratio: f64,
     /// Valid returns.
     pub valid: usize,
@@ -308,8 +310,11 @@ impl ObstacleMapper {
         let (ox, oy) = (origin.x, origin.y);
         self.endpoints.clear();
         let mut on_wall = 0usize;
-        // Σ n nᵀ as [xx, xy, yy] over returns near walls and over those on the band.
+        // Σ n nᵀ as [xx, xy, yy] over returns near walls and over those on the band, and
+        // the same with the rotation: J Jᵀ with J = [nx, ny, lever × n].
         let (mut near, mut on) = ([0.0f64; 3], [0.0f64; 3]);
+        let (mut near3, mut on3) = (Matrix3::<f64>::zeros(), Matrix3::<f64>::zeros());
+        let mut explained = 0usize;
         for (k, &r) in scan.ranges.iter().enumerate() {
             let angle = scan.angle_min as f64 + k as f64 * scan.angle_increment as f64;
             let valid = r.is_finite() && r >= scan.range_min && r <= scan.range_max;
@@ -325,28 +330,42 @@ impl ObstacleMapper {
                 * Point3::new(reach.abs() * angle.cos(), reach.abs() * angle.sin(), 0.0);
             let cell = g.cell_of(p.x, p.y).map(|(c, rr)| rr * g.width + c);
             if let (true, Some(i)) = (valid, cell) {
+                // A return on an obstacle established so far says nothing about how the
+                // scan sits on the walls: it leaves the ratio, so a scan that sees much
+                // stacked material is not mistaken for a misplaced one.
+                if self.layer.is_obstacle(i) && !self.band[i] {
+                    explained += 1;
+                }
                 let hit = self.gate_band[i];
                 on_wall += usize::from(hit);
                 if let Some([nx, ny]) = self.normals[i] {
                     let (nx, ny) = (nx as f64, ny as f64);
                     let w = [nx * nx, nx * ny, ny * ny];
+                    let j = Vector3::new(nx, ny, (p.x - ox) * ny - (p.y - oy) * nx);
+                    let jj = j * j.transpose();
+                    near3 += jj;
                     for k in 0..3 {
                         near[k] += w[k];
                         if hit {
                             on[k] += w[k];
                         }
                     }
+                    if hit {
+                        on3 += jj;
+                    }
                 }
             }
             self.endpoints.push((p.x, p.y, cell, valid));
         }
         let valid = self.endpoints.iter().filter(|e| e.3).count();
-        let ratio = if valid == 0 {
+        let judged = valid - explained.min(valid);
+        let ratio = if judged == 0 {
             0.0
         } else {
-            on_wall as f64 / valid as f64
+            on_wall as f64 / judged as f64
         };
-        let (constraint, direction_ratio) = raster::weakest_direction(near, on);
+        let (constraint, _) = raster::weakest_direction(near, on);
+        let direction_ratio = raster::weakest_pose_direction(&near3, &on3);
         let accepted = valid >= self.params.min_valid_returns
             && ratio >= self.params.gate_threshold
             && constraint >= self.params.min_constraint

@@ -3,6 +3,7 @@
 use bimscan_maps::grid::morphology::{dilate, distance_transform, Element, Mask};
 use bimscan_maps::grid::raycast::GridRay;
 use bimscan_maps::grid::{GridGeometry, OccupancyGrid};
+use nalgebra::Matrix3;
 
 /// Cells within `radius_m` (Euclidean, cell centres) of an occupied map cell, occupied cells
 /// included: the paper's "corrosion" of the map, where returns count as wall hits.
@@ -44,7 +45,9 @@ pub fn wall_normals(map: &OccupancyGrid, radius_m: f64) -> Vec<Option<[f32; 2]>>
     let (w, h) = (g.width, g.height);
     (0..g.len())
         .map(|i| {
-            if !(sdf[i].abs() <= r + 0.5) {
+            // NaN-safe: an unset distance (no wall at all) is not near one.
+            use std::cmp::Ordering::{Equal, Less};
+            if !matches!(sdf[i].abs().partial_cmp(&(r + 0.5)), Some(Less | Equal)) {
                 return None;
             }
             let (c, row) = (i % w, i / w);
@@ -67,7 +70,7 @@ pub fn weakest_direction(near: [f64; 3], on: [f64; 3]) -> (f64, f64) {
     let tr = a + c;
     let det = a * c - b * b;
     let lambda_min = 0.5 * (tr - (tr * tr - 4.0 * det).max(0.0).sqrt());
-    if !(det > 1e-9) {
+    if det.is_nan() || det <= 1e-9 {
         return (lambda_min.max(0.0), 0.0);
     }
     // det(on - μ near) = 0: det(near) μ² - t μ + det(on) = 0.
@@ -77,6 +80,23 @@ pub fn weakest_direction(near: [f64; 3], on: [f64; 3]) -> (f64, f64) {
     let disc = (t * t - 4.0 * det * det_on).max(0.0).sqrt();
     let mu_min = (t - disc) / (2.0 * det);
     (lambda_min, mu_min.clamp(0.0, 1.0))
+}
+
+/// The smallest ratio `uᵀ on u / uᵀ near u` over pose directions `u` (x, y, heading) for
+/// `near = Σ J Jᵀ` over returns near walls and `on` over those on the band, with
+/// `J = [nx, ny, lever × n]` how a pose change moves a return across its wall. Invariant to
+/// the units of the heading. 0 when `near` is singular (some direction is not seen at all).
+pub fn weakest_pose_direction(near: &Matrix3<f64>, on: &Matrix3<f64>) -> f64 {
+    let Some(chol) = near.cholesky() else {
+        return 0.0;
+    };
+    let l_inv = match chol.l().try_inverse() {
+        Some(m) => m,
+        None => return 0.0,
+    };
+    let m = l_inv * on * l_inv.transpose();
+    let m = 0.5 * (m + m.transpose());
+    m.symmetric_eigenvalues().min().clamp(0.0, 1.0)
 }
 
 /// Visits the cells a segment from `(x0, y0)` to `(x1, y1)` (world metres) crosses, in order,
@@ -160,6 +180,26 @@ mod tests {
         // drops to 10 %, while the overall ratio is still (90 + 4) / 140 = 67 %.
         let (_, mu) = weakest_direction(near, [90.0, 0.0, 4.0]);
         assert!((mu - 0.1).abs() < 1e-9, "{mu}");
+        // With the heading: walls facing x at lever 0..2 m and y at lever 1 m; a turn moves
+        // the far returns off the band, which the translations alone do not see.
+        let mut near3 = Matrix3::zeros();
+        let mut on3 = Matrix3::zeros();
+        for k in 0..40 {
+            let lever = k as f64 * 0.05;
+            for (j, far_off) in [
+                (nalgebra::Vector3::new(1.0, 0.0, lever), lever > 1.0),
+                (nalgebra::Vector3::new(0.0, 1.0, -1.0), false),
+            ] {
+                near3 += j * j.transpose();
+                if !far_off {
+                    on3 += j * j.transpose();
+                }
+            }
+        }
+        assert!((weakest_pose_direction(&near3, &near3) - 1.0).abs() < 1e-9);
+        let mu = weakest_pose_direction(&near3, &on3);
+        assert!(mu < 0.3, "{mu}");
+        assert_eq!(weakest_pose_direction(&Matrix3::zeros(), &on3), 0.0);
         // Only one wall direction: no constraint across it.
         let (l, mu) = weakest_direction([100.0, 0.0, 0.0], [100.0, 0.0, 0.0]);
         assert!(l.abs() < 1e-9 && mu == 0.0);

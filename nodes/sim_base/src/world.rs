@@ -157,8 +157,9 @@ impl Walker {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldSpec {
-    /// Hidden static obstacles, each a one-key map (`- box: {...}`, `- cylinder: {...}`).
-    #[serde(default, with = "serde_yaml::with::singleton_map_recursive")]
+    /// Hidden static obstacles: YAML tags (`- !box {...}`) or one-key maps
+    /// (`- box: {...}`, what other YAML tools read without custom tags).
+    #[serde(default, deserialize_with = "tagged_or_singleton_map")]
     pub obstacles: Vec<Shape>,
     /// A Nav2 map (YAML) on the same grid whose occupied cells are extra hidden obstacles.
     #[serde(default)]
@@ -166,6 +167,30 @@ pub struct WorldSpec {
     /// People walking around.
     #[serde(default)]
     pub people: Vec<Walker>,
+}
+
+/// Reads shapes written either as YAML-tagged enums or as one-key maps.
+fn tagged_or_singleton_map<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Shape>, D::Error> {
+    use serde::de::Error;
+    let values = Vec::<serde_yaml::Value>::deserialize(d)?;
+    values
+        .into_iter()
+        .enumerate()
+        .map(|(k, v)| {
+            // `!box {..}` becomes `{box: {..}}`: one form to read.
+            let v = match v {
+                serde_yaml::Value::Tagged(t) => {
+                    let name = t.tag.to_string();
+                    let mut m = serde_yaml::Mapping::new();
+                    m.insert(name.trim_start_matches('!').into(), t.value);
+                    serde_yaml::Value::Mapping(m)
+                }
+                other => other,
+            };
+            let shape: Result<Shape, _> = serde_yaml::with::singleton_map::deserialize(v);
+            shape.map_err(|e| D::Error::custom(format!("obstacles[{k}]: {e}")))
+        })
+        .collect()
 }
 
 /// The world the simulated lidar sees and the simulated base drives in.
@@ -431,6 +456,21 @@ mod tests {
         assert!(e.contains("obstacle 0"), "{e}");
         let bad: Result<WorldSpec, _> =
             serde_yaml::from_str("obstacles: [{sphere: {center: [0,0]}}]");
-        assert!(bad.is_err());
+        assert!(bad.unwrap_err().to_string().contains("sphere"));
+        // Both spellings of a shape read the same.
+        let tagged: WorldSpec = serde_yaml::from_str(
+            "obstacles:\n  - !box { center: [3.0, 8.2], size: [1.2, 1.0], yaw: 0.3 }\n  - !cylinder { center: [1, 2], radius: 0.4 }\n",
+        )
+        .unwrap();
+        let mapped: WorldSpec = serde_yaml::from_str(
+            "obstacles:\n  - box: { center: [3.0, 8.2], size: [1.2, 1.0], yaw: 0.3 }\n  - cylinder: { center: [1, 2], radius: 0.4 }\n",
+        )
+        .unwrap();
+        assert_eq!(tagged, mapped);
+        assert_eq!(tagged.obstacles.len(), 2);
+        // The bundled demo world still reads.
+        let demo = include_str!("../../../launch_configs/demo/hidden_obstacles.yaml");
+        let demo: WorldSpec = serde_yaml::from_str(demo).unwrap();
+        assert_eq!(demo.obstacles.len(), 3);
     }
 }

@@ -299,6 +299,7 @@ pub fn near(g: &bimscan_maps::grid::GridGeometry, mask: &[bool], i: usize) -> bo
 
 /// Scores `map_updated` (against the mapper's BIM map) with the world; `seen` marks hidden
 /// cells the true rays hit in accepted scans.
+#[allow(clippy::needless_range_loop)] // one index walks five parallel per-cell arrays
 pub fn score(
     map_updated: &OccupancyGrid,
     mapper: &ObstacleMapper,

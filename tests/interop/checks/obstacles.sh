@@ -1,0 +1,90 @@
+# obstacle_mapper + sim_base checks, sourced by tests/interop/run.sh (uses its variables and
+# helpers). The graph: sim_base (the simulated Ridgeback in the FZK-Haus scenario, publishing
+# the BIM map on /map as the stand-in for map_builder), obstacle_mapper, station_planner, a
+# recorder, and nav_goals driving the scenario's route through /navigate_to_pose.
+CHECKS=(t_obstacles_live_graph)
+
+OB_SCN=$ROOT/launch_configs/params/sim_base_fzk.yaml
+
+t_obstacles_live_graph() {  # hidden obstacles appear in /map_updated, the planner re-plans around them
+  local bag=$WORK/obstacles.mcap
+  bg "$BIMSCAN" bag record /map /map_updated /scan_stations /obstacles /obstacle_mapper/gate \
+    /sim/ground_truth /scan /tf /tf_static -o "$bag" --duration 115
+  local rec=$!
+  bg "$BIN/obstacle_mapper" --ros-args -p publish_period_s:=3.0
+  local om=$!
+  bg "$BIN/station_planner"
+  local sp=$!
+  sleep 2
+  bg "$BIN/sim_base" --ros-args -p scenario:="$OB_SCN" -p time_scale:=2.0
+  local sb=$!
+  sleep 2
+  timeout 100 "$BIN/nav_goals" --ros-args -p scenario:="$OB_SCN"; local r=$?
+  echo "nav_goals rc=$r"
+  sleep 10   # the last /map_updated (3 s period) and the planner's re-plan on it
+  kill -INT $sb $om $sp; wait $sb; local rsb=$?; wait $om; local rom=$?; wait $sp; local rsp=$?
+  kill -INT $rec; wait $rec; local rrec=$?
+  echo "sim_base rc=$rsb obstacle_mapper rc=$rom station_planner rc=$rsp recorder rc=$rrec"
+  [ $r = 0 ] && [ $rsb = 0 ] && [ $rom = 0 ] && [ $rsp = 0 ] && [ $rrec = 0 ] || return 1
+  "$PY" - "$bag" "$OB_SCN" <<'PYEOF' || return 1
+import math, sys, yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+bag, scn = sys.argv[1], yaml.safe_load(open(sys.argv[2]))
+last, plans, gate, first_upd = {}, [], [], None
+with open(bag, "rb") as f:
+    for _, ch, m, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+        t = ch.topic
+        if t in ("/map", "/map_updated"):
+            last[t] = msg
+            if t == "/map_updated" and first_upd is None:
+                first_upd = m.log_time
+        elif t == "/scan_stations":
+            plans.append((m.log_time, msg))
+        elif t == "/obstacle_mapper/gate":
+            gate.append(list(msg.data))
+for t in ("/map", "/map_updated"):
+    assert t in last, f"no {t} recorded"
+base, upd = last["/map"], last["/map_updated"]
+info = upd.info
+assert (info.width, info.height, info.resolution) == (base.info.width, base.info.height, base.info.resolution), "map_updated is not on the map's grid"
+w, res, ox, oy = info.width, info.resolution, info.origin.position.x, info.origin.position.y
+new = [i for i, (a, b) in enumerate(zip(base.data, upd.data)) if b >= 65 and a < 65]
+def inside(shape, x, y, pad):
+    kind, s = next(iter(shape.items()))
+    cx, cy = s["center"]
+    if kind == "cylinder":
+        return math.hypot(x - cx, y - cy) <= s["radius"] + pad
+    c, si = math.cos(s.get("yaw", 0.0)), math.sin(s.get("yaw", 0.0))
+    lx, ly = c * (x - cx) + si * (y - cy), -si * (x - cx) + c * (y - cy)
+    return abs(lx) <= s["size"][0] / 2 + pad and abs(ly) <= s["size"][1] / 2 + pad
+shapes = scn["world"]["obstacles"]
+centre = lambda i: (ox + (i % w + 0.5) * res, oy + (i // w + 0.5) * res)
+found = [any(inside(s, *centre(i), res * 1.5) for i in new) for s in shapes]
+off = [i for i in new if not any(inside(s, *centre(i), res * 1.5) for s in shapes)]
+precision = 1 - len(off) / max(1, len(new))
+print(f"/map_updated: {len(new)} obstacle cells, precision {precision:.3f} (within one cell); hidden obstacles found {sum(found)}/{len(found)}")
+acc = sum(1 for g in gate if g[4] == 1.0)
+print(f"~/gate: {len(gate)} verdicts, {acc} accepted, {len(gate) - acc} rejected")
+assert all(found), f"obstacles missing from /map_updated: {[s for s, f in zip(shapes, found) if not f]}"
+assert precision >= 0.95, f"precision {precision:.3f}"
+assert len(gate) > 500 and 0 < len(gate) - acc < len(gate) / 2, "gate verdicts implausible"
+replans = [p for t, p in plans if first_upd is not None and t > first_upd]
+assert replans, f"no plan after the first /map_updated ({len(plans)} plans in all)"
+stations = replans[-1].stations
+occupied = lambda x, y: upd.data[int((y - oy) / res) * w + int((x - ox) / res)] >= 65
+on_obstacle = [(s.id, round(s.pose.position.x, 2), round(s.pose.position.y, 2)) for s in stations
+               if occupied(s.pose.position.x, s.pose.position.y)
+               or any(inside(sh, s.pose.position.x, s.pose.position.y, 0.4) for sh in shapes)]
+print(f"{len(plans)} plans, {len(replans)} after /map_updated; last: {len(stations)} stations, wall coverage {replans[-1].wall_coverage:.3f}")
+assert stations, "the re-plan has no station"
+assert not on_obstacle, f"stations on or within 0.4 m of an obstacle: {on_obstacle}"
+PYEOF
+  # The same recorded drive, offline: `bimscan obstacles` over the bag the graph produced.
+  local map=${OB_SCN%/*}/$(awk '/^map:/ {print $2}' "$OB_SCN")
+  "$BIMSCAN" obstacles --map "$map" --bag "$bag" -o "$WORK/obstacles_offline" || return 1
+  head -1 "$WORK/obstacles_offline/gate.csv" | grep -qx "stamp,ratio,accepted" || { echo "gate.csv header"; return 1; }
+  for f in map_updated.yaml map_updated.pgm map_updated.png; do
+    [ -s "$WORK/obstacles_offline/$f" ] || { echo "missing $f"; return 1; }
+  done
+}
