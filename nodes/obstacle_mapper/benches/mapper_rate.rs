@@ -6,7 +6,11 @@
 //! mean, p99 and max time per scan, the share of one core 40 scans per second need, and the
 //! time to build `/map_updated` with its blobs (done once per `publish_period_s`).
 //!
-//! `cargo bench -p bimscan-obstacle-mapper --bench mapper_rate`
+//! `cargo bench -p bimscan-obstacle-mapper --bench mapper_rate` (release), or on the dev
+//! build with the mapper and the grid crate optimized:
+//! `cargo bench --profile dev -p bimscan-obstacle-mapper --bench mapper_rate --config
+//! 'profile.dev.package.bimscan-obstacle-mapper.opt-level=3' --config
+//! 'profile.dev.package.bimscan-maps.opt-level=3'`
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -36,10 +40,20 @@ fn main() {
         }
         let mut per_scan = Vec::with_capacity(ticks.len());
         accepted = 0;
+        // A scan waits for the next `map → odom` (20 Hz), so one call may gate none and the
+        // next two: the time of a call is shared by the scans it gated, calls that gated
+        // none carry over to the next.
+        let mut carried = 0.0;
         for t in &ticks {
             let start = Instant::now();
             let out = common::feed(&mut pipe, t, &robot.laser_frame);
-            per_scan.push(start.elapsed().as_secs_f64());
+            carried += start.elapsed().as_secs_f64();
+            if !out.is_empty() {
+                for _ in &out {
+                    per_scan.push(carried / out.len() as f64);
+                }
+                carried = 0.0;
+            }
             accepted += out
                 .iter()
                 .filter(|o| matches!(o, Outcome::Gated(g) if g.accepted))
