@@ -102,12 +102,16 @@ pub fn dimensions(
         }
     });
     // Candidate corner for each wall end: (neighbour, point, gap).
-    let find = |i: usize, end: usize| -> Option<(usize, Point3<f64>)> {
+    // Candidate corner for one end: (gap to the observed end, neighbour, point).
+    let find = |i: usize,
+                end: usize,
+                exclude: Option<usize>|
+     -> Option<(f64, usize, Point3<f64>)> {
         let w = &walls[i];
         let u_end = w.u_range[end];
         let mut best: Option<(f64, usize, Point3<f64>)> = None;
         for (j, o) in walls.iter().enumerate() {
-            if j == i || w.plane.normal.dot(&o.plane.normal).abs() > cos_max {
+            if j == i || Some(j) == exclude || w.plane.normal.dot(&o.plane.normal).abs() > cos_max {
                 continue;
             }
             let Some(p) = intersect_three(&w.plane, &o.plane, &level) else {
@@ -123,13 +127,23 @@ pub fn dimensions(
                 best = Some((gap, j, p));
             }
         }
-        best.map(|(_, j, p)| (j, p))
+        best
     };
     let mut dims = Vec::with_capacity(walls.len());
     for (i, w) in walls.iter().enumerate() {
+        // Three planes meet in one point, so one neighbour can close one end only (a short
+        // wall could otherwise find the same corner within reach of both ends): the nearer
+        // end keeps it, the other looks again without it.
+        let mut found = [find(i, 0, None), find(i, 1, None)];
+        if let (Some(a), Some(b)) = (found[0], found[1]) {
+            if a.1 == b.1 {
+                let far = if a.0 <= b.0 { 1 } else { 0 };
+                found[far] = find(i, far, Some(a.1));
+            }
+        }
         let make_end = |end: usize| -> WallEnd {
-            let (neighbour, floor_pt) = match find(i, end) {
-                Some((j, p)) => (Some(j), p),
+            let (neighbour, floor_pt) = match found[end] {
+                Some((_, j, p)) => (Some(j), p),
                 None => {
                     // Open end: the observed end on the level line.
                     let a = w.frame.world(w.u_range[end], w.v_range[0], 0.0);
@@ -274,5 +288,33 @@ mod tests {
         // Normal into the room (+x) tipped down: the face's top is further into the room.
         let p = Plane::from_point_normal(&Point3::origin(), &Vector3::new(1.0, 0.0, -0.002));
         assert!((tilt_mm_per_m(&p) - 2.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_short_wall_does_not_close_both_ends_on_one_neighbour() {
+        // A 0.5 m pier along y = 0 (x 0..0.5) next to a wall x = 0: the corner is within
+        // reach of both of the pier's ends, but closes only the near one (u runs along -x
+        // here, so that is the u-max end).
+        let walls = vec![
+            wall([0.0, 1.0, 0.0], [0.25, 0.0, 1.3], [-0.25, 0.25]),
+            wall([1.0, 0.0, 0.0], [0.0, 2.0, 1.3], [-1.9, 1.9]),
+        ];
+        let floor = Plane {
+            normal: Vector3::z(),
+            d: 0.0,
+        };
+        let (dims, _) = dimensions(&walls, Some(&floor), None, &GeometryParams::default());
+        let e = &dims[0].ends;
+        assert_eq!(
+            (e[0].neighbour, e[1].neighbour),
+            (None, Some(1)),
+            "{:?}",
+            dims[0]
+        );
+        assert!(
+            (dims[0].length_m - 0.5).abs() < 1e-9,
+            "{}",
+            dims[0].length_m
+        );
     }
 }

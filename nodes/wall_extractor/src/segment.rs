@@ -132,14 +132,14 @@ pub fn extract_planes(
 ) -> Result<(Vec<ExtractedPlane>, SegmentTimings), Error> {
     let mut timings = SegmentTimings::default();
     let t = std::time::Instant::now();
-    let lod = voxel_downsample(
+    let voxels = voxel_downsample(
         cloud,
         &VoxelParams {
             size: Some(params.voxel),
             point_count: None,
         },
-    )?
-    .cloud;
+    )?;
+    let (lod, voxel_size) = (voxels.cloud, voxels.size);
     timings.voxel_s = t.elapsed().as_secs_f64();
     timings.lod_points = lod.len();
     if lod.len() < params.min_region {
@@ -197,7 +197,7 @@ pub fn extract_planes(
     timings.classify_s = t.elapsed().as_secs_f64();
 
     let t = std::time::Instant::now();
-    assign_full_resolution(cloud, &lod, &index, &mut planes, params);
+    assign_full_resolution(cloud, &lod, voxel_size, &index, &mut planes, params);
     refit_on_full_resolution(cloud, &mut planes);
     timings.assign_s = t.elapsed().as_secs_f64();
     Ok((planes, timings))
@@ -404,16 +404,53 @@ fn orient_into_room(
     }
 }
 
-/// Gives every full-resolution point to the wall, floor or ceiling that its nearest
-/// level-of-detail point belongs to, when it lies within the inlier band; wall points close
-/// to another wall, the floor or the ceiling are left out.
+/// Voxel cell of a point on the global lattice of edge `size` (the one `voxel_downsample`
+/// uses), packed into a key.
+fn cell_key(p: &Point3<f32>, inv: f64) -> u64 {
+    let c = |x: f32| ((x as f64 * inv).floor() as i64 & 0x1f_ffff) as u64;
+    c(p.x) | (c(p.y) << 21) | (c(p.z) << 42)
+}
+
+/// A multiplicative hash for packed cell keys (the default SipHash costs more than the
+/// lookup it guards, 20 M times over).
+#[derive(Default, Clone, Copy)]
+struct CellHasher(u64);
+
+impl std::hash::Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ b as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (x ^ (x >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+type CellMap = std::collections::HashMap<u64, u32, std::hash::BuildHasherDefault<CellHasher>>;
+
+/// Gives every full-resolution point to the wall, floor or ceiling that the level-of-detail
+/// point of its voxel belongs to (that point is the voxel's centroid, so a hash lookup
+/// replaces a nearest-neighbour query; a k-d tree query is the fallback when the centroid
+/// rounded into the next cell), when it lies within the inlier band; wall points close to
+/// another wall, the floor or the ceiling are left out.
 fn assign_full_resolution(
     cloud: &PointCloud,
     lod: &PointCloud,
+    voxel_size: f32,
     index: &KnnIndex,
     planes: &mut [ExtractedPlane],
     params: &SegmentParams,
 ) {
+    let inv = 1.0 / voxel_size as f64;
+    let mut cells = CellMap::default();
+    cells.reserve(lod.len());
+    for (i, p) in lod.points.iter().enumerate() {
+        cells.insert(cell_key(p, inv), i as u32);
+    }
     let mut label = vec![u32::MAX; lod.len()];
     let kept: Vec<usize> = (0..planes.len())
         .filter(|&i| planes[i].class != PlaneClass::Other)
@@ -441,10 +478,14 @@ fn assign_full_resolution(
         .points
         .par_iter()
         .map(|p| {
-            let Some(nb) = index.nearest_one(p) else {
-                return u32::MAX;
+            let lod_index = match cells.get(&cell_key(p, inv)) {
+                Some(&i) => i,
+                None => match index.nearest_one(p) {
+                    Some(nb) => nb.index,
+                    None => return u32::MAX,
+                },
             };
-            let l = label[nb.index as usize];
+            let l = label[lod_index as usize];
             if l == u32::MAX {
                 return u32::MAX;
             }

@@ -19,7 +19,8 @@ use bimscan_maps::cloud::io::ply::{write_ply, PlyWriteOptions};
 use bimscan_maps::cloud::io::read_cloud;
 use bimscan_wall_extractor::matching::DesignFace;
 use bimscan_wall_extractor::nalgebra::Isometry3;
-use bimscan_wall_extractor::sim::{self, ifc::design_ifc, scan::scan, truth, ScanSpec};
+use bimscan_wall_extractor::sim::scan::{scan, step_for_count};
+use bimscan_wall_extractor::sim::{self, ifc::design_ifc, truth, ScanSpec};
 use bimscan_wall_extractor::{asbuilt_corrections, inspect, output, InspectParams};
 
 fn rss_bytes() -> u64 {
@@ -126,7 +127,7 @@ fn main() -> anyhow::Result<()> {
     // Simulation and files (not part of the pipeline).
     let t = Instant::now();
     let design = design_ifc(&room).context("design IFC")?;
-    let step = ScanSpec::step_for_points(stations.len(), -60.0, points);
+    let step = step_for_count(&room, &stations, points);
     let s = scan(&room, &ScanSpec::new(stations, step));
     let n = s.cloud.len();
     let visible: Vec<bool> = (0..room.wall_count())

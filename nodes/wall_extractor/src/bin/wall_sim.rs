@@ -8,7 +8,8 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use bimscan_maps::cloud::io::ply::{write_ply, PlyWriteOptions};
-use bimscan_wall_extractor::sim::{self, ifc::design_ifc, scan::scan, truth, ScanSpec};
+use bimscan_wall_extractor::sim::scan::{scan, step_for_count};
+use bimscan_wall_extractor::sim::{self, ifc::design_ifc, truth, ScanSpec};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -25,7 +26,7 @@ fn main() -> anyhow::Result<()> {
     let out = PathBuf::from(out);
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let design = design_ifc(&spec).context("writing the design IFC")?;
-    let step = ScanSpec::step_for_points(stations.len(), -60.0, points);
+    let step = step_for_count(&spec, &stations, points);
     let s = scan(&spec, &ScanSpec::new(stations, step));
     let ply = out.join("cloud.ply");
     write_ply(&ply, &s.cloud, &PlyWriteOptions::default())

@@ -285,6 +285,20 @@ pub fn scan(room: &RoomSpec, spec: &super::ScanSpec) -> SimulatedScan {
     }
 }
 
+/// The angular step that gives close to `points` returns of `room` from `stations`: a
+/// coarse pilot scan measures how many rays hit (open doors and the tripod cone lose some,
+/// several stations overlap), and the count scales with 1/step².
+pub fn step_for_count(room: &RoomSpec, stations: &[[f64; 3]], points: usize) -> f64 {
+    let guess = super::ScanSpec::step_for_points(stations.len(), -60.0, points);
+    let pilot_points = points.min(200_000);
+    let pilot_step = super::ScanSpec::step_for_points(stations.len(), -60.0, pilot_points);
+    let pilot = scan(room, &super::ScanSpec::new(stations.to_vec(), pilot_step));
+    if pilot.cloud.is_empty() {
+        return guess;
+    }
+    pilot_step * (pilot.cloud.len() as f64 / points as f64).sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
