@@ -2,7 +2,7 @@
 # helpers). The graph: sim_base (the simulated Ridgeback in the FZK-Haus scenario, publishing
 # the BIM map on /map as the stand-in for map_builder), obstacle_mapper, station_planner, a
 # recorder, and nav_goals driving the scenario's route through /navigate_to_pose.
-CHECKS=(t_obstacles_live_graph)
+CHECKS=(t_obstacles_live_graph t_obstacles_reset_service)
 
 OB_SCN=$ROOT/launch_configs/params/sim_base_fzk.yaml
 
@@ -87,4 +87,54 @@ PYEOF
   for f in map_updated.yaml map_updated.pgm map_updated.png; do
     [ -s "$WORK/obstacles_offline/$f" ] || { echo "missing $f"; return 1; }
   done
+}
+
+t_obstacles_reset_service() {  # ~/reset (std_srvs/Trigger) called as rmw_cyclonedds does
+  BIMSCAN_SERVICE_MAPPING=cyclone bg "$BIN/obstacle_mapper"
+  local om=$!; sleep 2
+  cat >"$WORK/trigger.py" <<'PYEOF'
+import sys, time
+from dataclasses import dataclass
+import cyclonedds.idl.types as t
+from cyclonedds.idl import IdlStruct
+from cyclonedds.domain import DomainParticipant
+from common import DOMAIN, service_endpoints
+
+@dataclass
+class Trigger_Request_(IdlStruct, typename="std_srvs::srv::dds_::Trigger_Request_"):
+    client_guid: t.uint64 = 0
+    seq: t.int64 = 0
+    structure_needs_at_least_one_member: t.uint8 = 0
+
+@dataclass
+class Trigger_Response_(IdlStruct, typename="std_srvs::srv::dds_::Trigger_Response_"):
+    client_guid: t.uint64 = 0
+    seq: t.int64 = 0
+    success: bool = False
+    message: str = ""
+
+want = sys.argv[1] == "true"
+dp = DomainParticipant(DOMAIN)
+ends = service_endpoints(dp, "obstacle_mapper/reset", Trigger_Request_, Trigger_Response_, 20)
+assert ends is not None, "service /obstacle_mapper/reset not found"
+w, r, guid = ends
+w.write(Trigger_Request_(client_guid=guid, seq=1))
+t0 = time.time()
+while time.time() - t0 < 10:
+    for rep in r.take(10):
+        if rep.client_guid == guid and rep.seq == 1:
+            print(f"reset: success={rep.success} message={rep.message!r}")
+            sys.exit(0 if rep.success == want else 1)
+    time.sleep(0.01)
+print("reset: no reply"); sys.exit(1)
+PYEOF
+  # before any /map there is nothing to reset: refused, with the reason
+  (cd "$PYDIR" && PYTHONPATH="$PYDIR" timeout 40 "$PY" "$WORK/trigger.py" false); local r1=$?
+  bg "$BIN/sim_base" --ros-args -p scenario:="$OB_SCN" -p drive_route:=true -p time_scale:=2.0
+  local sb=$!; sleep 8
+  (cd "$PYDIR" && PYTHONPATH="$PYDIR" timeout 40 "$PY" "$WORK/trigger.py" true) | tee "$WORK/reset.out"; local r2=${PIPESTATUS[0]}
+  kill -INT $sb $om; wait $sb; local rsb=$?; wait $om; local rom=$?
+  echo "before map rc=$r1 after rc=$r2 sim_base rc=$rsb obstacle_mapper rc=$rom"
+  grep -Eq "reset after [1-9][0-9]* scans" "$WORK/reset.out" || { echo "reset did not report the scans it forgot"; return 1; }
+  [ $r1 = 0 ] && [ $r2 = 0 ] && [ $rsb = 0 ] && [ $rom = 0 ]
 }
