@@ -48,11 +48,11 @@ PYEOF
   bg "$node" --ros-args -p output_dir:="$WORK/pipes_out"
   local n=$!
   timeout 55 "$client" --ros-args -p cloud:="$WORK/pipes_cloud.ply" -p timeout_s:=45.0 \
-    >"$WORK/pipes_answer.json"
+    -p output:="$WORK/pipes_answer.json"
   local rc=$?
   kill -INT $n; wait $n; local rn=$?
   echo "client rc=$rc node rc=$rn"
-  [ $rc = 0 ] || { cat "$WORK/pipes_answer.json"; return 1; }
+  [ $rc = 0 ] || { cat "$WORK/pipes_answer.json" 2>/dev/null; return 1; }
   "$PY" - "$WORK/pipes_answer.json" "$WORK/pipes_truth.json" <<'PYEOF'
 import sys, json, os, numpy as np
 ans, truth = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))

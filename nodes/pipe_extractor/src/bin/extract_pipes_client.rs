@@ -1,9 +1,11 @@
-//! A client of the pipe_extractor node: calls `~/extract_pipes` once and prints the answer as
-//! JSON on stdout (`{"success", "message", "ifc_path", "pipes": [...], "elbows": [...],
-//! "timings": [...]}`), for scripts and the multi-process check.
+//! A client of the pipe_extractor node: calls `~/extract_pipes` once and writes the answer as
+//! JSON (`{"success", "message", "ifc_path", "pipes": [...], "elbows": [...], "timings": [...]}`)
+//! to the file `output` (stdout when empty; the runtime logs to stdout too), for scripts and the
+//! multi-process check.
 //!
-//! `extract_pipes_client --ros-args -p cloud:=/abs/scan.ply [-p service:=/pipe_extractor/extract_pipes]
-//!  [-p pipeline:=default] [-p parameters:=[k=v,...]] [-p timeout_s:=60.0]`
+//! `extract_pipes_client --ros-args -p cloud:=/abs/scan.ply [-p output:=answer.json]
+//!  [-p service:=/pipe_extractor/extract_pipes] [-p pipeline:=default] [-p parameters:=[k=v,...]]
+//!  [-p timeout_s:=60.0]`
 //!
 //! Exit status 0 when the service answered with success, 1 otherwise.
 
@@ -14,6 +16,7 @@ use std::time::Duration;
 struct ClientParams {
     service: String,
     cloud: String,
+    output: String,
     pipeline: String,
     parameters: Vec<String>,
     timeout_s: f64,
@@ -24,6 +27,7 @@ impl NodeParams for ClientParams {
         Ok(Self {
             service: p.get("service", "/pipe_extractor/extract_pipes".to_string())?,
             cloud: p.get("cloud", String::new())?,
+            output: p.get("output", String::new())?,
             pipeline: p.get("pipeline", String::new())?,
             parameters: p.get("parameters", Vec::<String>::new())?,
             timeout_s: p.get_in_range("timeout_s", 60.0, 0.1, 3600.0)?,
@@ -81,7 +85,12 @@ fn main() -> anyhow::Result<()> {
             "stage": t.stage, "seconds": t.seconds,
         })).collect::<Vec<_>>(),
     });
-    println!("{}", serde_json::to_string_pretty(&json)?);
+    let text = serde_json::to_string_pretty(&json)?;
+    if p.output.is_empty() {
+        println!("{text}");
+    } else {
+        std::fs::write(&p.output, text).map_err(|e| anyhow::anyhow!("writing {}: {e}", p.output))?;
+    }
     if !resp.success {
         std::process::exit(1);
     }
