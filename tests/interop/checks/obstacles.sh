@@ -5,18 +5,22 @@
 CHECKS=(t_obstacles_live_graph t_obstacles_reset_service)
 
 OB_SCN=$ROOT/launch_configs/params/sim_base_fzk.yaml
+# Like run.sh's bg, but GNU timeout without --foreground passes a signal on twice (to the
+# child and to its process group), and the runtime takes a second SIGINT as "exit now"
+# (code 130): these processes get exactly one.
+obg() { timeout --foreground 150 "$@" & }
 
 t_obstacles_live_graph() {  # hidden obstacles appear in /map_updated, the planner re-plans around them
   local bag=$WORK/obstacles.mcap
-  bg "$BIMSCAN" bag record /map /map_updated /scan_stations /obstacles /obstacle_mapper/gate \
+  obg "$BIMSCAN" bag record /map /map_updated /scan_stations /obstacles /obstacle_mapper/gate \
     /sim/ground_truth /scan /tf /tf_static -o "$bag" --duration 115
   local rec=$!
-  bg "$BIN/obstacle_mapper" --ros-args -p publish_period_s:=3.0
+  obg "$BIN/obstacle_mapper" --ros-args -p publish_period_s:=3.0
   local om=$!
-  bg "$BIN/station_planner"
+  obg "$BIN/station_planner"
   local sp=$!
   sleep 2
-  bg "$BIN/sim_base" --ros-args -p scenario:="$OB_SCN" -p time_scale:=2.0
+  obg "$BIN/sim_base" --ros-args -p scenario:="$OB_SCN" -p time_scale:=2.0
   local sb=$!
   sleep 2
   timeout 100 "$BIN/nav_goals" --ros-args -p scenario:="$OB_SCN"; local r=$?
@@ -90,7 +94,7 @@ PYEOF
 }
 
 t_obstacles_reset_service() {  # ~/reset (std_srvs/Trigger) called as rmw_cyclonedds does
-  BIMSCAN_SERVICE_MAPPING=cyclone bg "$BIN/obstacle_mapper"
+  BIMSCAN_SERVICE_MAPPING=cyclone obg "$BIN/obstacle_mapper"
   local om=$!; sleep 2
   cat >"$WORK/trigger.py" <<'PYEOF'
 import sys, time
@@ -130,7 +134,7 @@ print("reset: no reply"); sys.exit(1)
 PYEOF
   # before any /map there is nothing to reset: refused, with the reason
   (cd "$PYDIR" && PYTHONPATH="$PYDIR" timeout 40 "$PY" "$WORK/trigger.py" false); local r1=$?
-  bg "$BIN/sim_base" --ros-args -p scenario:="$OB_SCN" -p drive_route:=true -p time_scale:=2.0
+  obg "$BIN/sim_base" --ros-args -p scenario:="$OB_SCN" -p drive_route:=true -p time_scale:=2.0
   local sb=$!; sleep 8
   (cd "$PYDIR" && PYTHONPATH="$PYDIR" timeout 40 "$PY" "$WORK/trigger.py" true) | tee "$WORK/reset.out"; local r2=${PIPESTATUS[0]}
   kill -INT $sb $om; wait $sb; local rsb=$?; wait $om; local rom=$?
