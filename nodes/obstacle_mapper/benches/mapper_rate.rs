@@ -17,6 +17,19 @@ mod common;
 
 use std::time::Instant;
 
+/// CPU time of this thread (s): what the mapper costs, without the time other processes
+/// of a shared machine take the core away.
+fn thread_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
 use bimscan_obstacle_mapper::{MapperParams, ObstacleMapper, Outcome, ScanPipeline};
 
 fn main() {
@@ -26,7 +39,7 @@ fn main() {
     let ticks = common::drive(&mut sim, &scn);
     let sim_s = t0.elapsed().as_secs_f64();
     let robot = sim.robot().clone();
-    let mut best: Option<Vec<f64>> = None;
+    let mut best: Option<(Vec<f64>, Vec<f64>, f64)> = None;
     let mut accepted = 0usize;
     let mut map_s = f64::INFINITY;
     let mut blobs = 0;
@@ -39,20 +52,25 @@ fn main() {
                 .unwrap();
         }
         let mut per_scan = Vec::with_capacity(ticks.len());
+        let mut per_scan_cpu = Vec::with_capacity(ticks.len());
         accepted = 0;
         // A scan waits for the next `map → odom` (20 Hz), so one call may gate none and the
         // next two: the time of a call is shared by the scans it gated, calls that gated
         // none carry over to the next.
-        let mut carried = 0.0;
+        let (mut carried, mut carried_cpu) = (0.0, 0.0);
+        let cpu0 = thread_cpu_s();
         for t in &ticks {
             let start = Instant::now();
+            let c0 = thread_cpu_s();
             let out = common::feed(&mut pipe, t, &robot.laser_frame);
+            carried_cpu += thread_cpu_s() - c0;
             carried += start.elapsed().as_secs_f64();
             if !out.is_empty() {
                 for _ in &out {
                     per_scan.push(carried / out.len() as f64);
+                    per_scan_cpu.push(carried_cpu / out.len() as f64);
                 }
-                carried = 0.0;
+                (carried, carried_cpu) = (0.0, 0.0);
             }
             accepted += out
                 .iter()
@@ -64,19 +82,27 @@ fn main() {
         map_s = map_s.min(start.elapsed().as_secs_f64());
         blobs = b.len();
         let mean = per_scan.iter().sum::<f64>() / per_scan.len() as f64;
-        println!("pass {pass}: mean {:.3} ms per scan", mean * 1e3);
+        let cpu_total = thread_cpu_s() - cpu0;
+        println!(
+            "pass {pass}: mean {:.3} ms wall per scan, {:.3} ms CPU",
+            mean * 1e3,
+            1e3 * per_scan_cpu.iter().sum::<f64>() / per_scan_cpu.len() as f64
+        );
         let better = best
             .as_ref()
-            .is_none_or(|b| mean < b.iter().sum::<f64>() / b.len() as f64);
+            .is_none_or(|b| mean < b.0.iter().sum::<f64>() / b.0.len() as f64);
         if better {
-            best = Some(per_scan);
+            best = Some((per_scan, per_scan_cpu, cpu_total));
         }
     }
-    let mut per_scan = best.expect("three passes");
+    let (mut per_scan, mut per_scan_cpu, cpu_total) = best.expect("three passes");
     per_scan.sort_by(f64::total_cmp);
+    per_scan_cpu.sort_by(f64::total_cmp);
     let n = per_scan.len();
     let mean = per_scan.iter().sum::<f64>() / n as f64;
     let p99 = per_scan[((n as f64 * 0.99) as usize).min(n - 1)];
+    let cpu_mean = per_scan_cpu.iter().sum::<f64>() / n as f64;
+    let cpu_p99 = per_scan_cpu[((n as f64 * 0.99) as usize).min(n - 1)];
     println!(
         "drive: {n} scans of {} beams ({:.1} s simulated in {sim_s:.2} s), {accepted} accepted, {blobs} blobs",
         ticks[0].ranges.len(),
@@ -92,6 +118,15 @@ fn main() {
         "at 40 Hz: {:.2} % of one core (mean), {:.2} % at p99",
         100.0 * 40.0 * mean,
         100.0 * 40.0 * p99
+    );
+    println!(
+        "mapper CPU per scan: mean {:.3} ms, p99 {:.3} ms, max {:.3} ms; {:.2} % of one core at 40 Hz (whole run: {:.2} s CPU for {:.1} s of scans)",
+        cpu_mean * 1e3,
+        cpu_p99 * 1e3,
+        per_scan_cpu[n - 1] * 1e3,
+        100.0 * 40.0 * cpu_mean,
+        cpu_total,
+        ticks.last().unwrap().t
     );
     println!("map_updated + blobs: {:.3} ms", map_s * 1e3);
 }
