@@ -62,6 +62,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
+/// A node for a one-shot CLI client: its logs go to stderr (warnings and up unless
+/// RUST_LOG says otherwise) so stdout holds only the reply, as with the ros2 CLI.
+fn cli_node(name: &str) -> anyhow::Result<bimscan_runtime::Node> {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(filter)
+        .try_init();
+    Ok(NodeBuilder::new(name)
+        .args(RosArgs::default())
+        .parameter_services(false)
+        .logging(false)
+        .build()?)
+}
+
 /// `overrides` laid over `base` (the defaults), refusing keys `base` does not have.
 fn overlay(base: &mut Value, overrides: Value, path: &str) -> anyhow::Result<()> {
     match (base, overrides) {
@@ -118,10 +134,7 @@ where
     Resp: RosMessage + Serialize + DeserializeOwned + 'static,
 {
     let req: Req = request(&args.request)?;
-    let node = NodeBuilder::new("bimscan_call")
-        .args(RosArgs::default())
-        .parameter_services(false)
-        .build()?;
+    let node = cli_node("bimscan_call")?;
     let client = node.create_client::<Req, Resp>(&args.service)?;
     let timeout = Duration::from_secs_f64(args.timeout);
     eprintln!("waiting for service {} ...", args.service);
@@ -219,10 +232,7 @@ where
     F: RosMessage + Serialize + DeserializeOwned + 'static,
 {
     let g: G = request(&args.goal)?;
-    let node = NodeBuilder::new("bimscan_send_goal")
-        .args(RosArgs::default())
-        .parameter_services(false)
-        .build()?;
+    let node = cli_node("bimscan_send_goal")?;
     let client = node.create_action_client::<G, R, F>(&args.action)?;
     eprintln!("waiting for action server {} ...", args.action);
     if !node.wait_for_action_server(
