@@ -36,6 +36,10 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 bag, scn = sys.argv[1], yaml.safe_load(open(sys.argv[2]))
 last, plans, gate, first_upd = {}, [], [], None
+map_odom, odom_base, truth = [], [], {}
+def yaw_of(q):
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+stamp_of = lambda h: h.stamp.sec + h.stamp.nanosec * 1e-9
 with open(bag, "rb") as f:
     for _, ch, m, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
         t = ch.topic
@@ -47,6 +51,16 @@ with open(bag, "rb") as f:
             plans.append((m.log_time, msg))
         elif t == "/obstacle_mapper/gate":
             gate.append(list(msg.data))
+        elif t == "/tf":
+            for tr in msg.transforms:
+                v = (stamp_of(tr.header), tr.transform.translation.x, tr.transform.translation.y, yaw_of(tr.transform.rotation))
+                if (tr.header.frame_id, tr.child_frame_id) == ("map", "odom"):
+                    map_odom.append(v)
+                elif (tr.header.frame_id, tr.child_frame_id) == ("odom", "base_link"):
+                    odom_base.append(v)
+        elif t == "/sim/ground_truth":
+            p = msg.pose.pose
+            truth[round(stamp_of(msg.header), 4)] = (p.position.x, p.position.y, yaw_of(p.orientation))
 for t in ("/map", "/map_updated"):
     assert t in last, f"no {t} recorded"
 base, upd = last["/map"], last["/map_updated"]
@@ -70,6 +84,36 @@ precision = 1 - len(off) / max(1, len(new))
 print(f"/map_updated: {len(new)} obstacle cells, precision {precision:.3f} (within one cell); hidden obstacles found {sum(found)}/{len(found)}")
 acc = sum(1 for g in gate if g[4] == 1.0)
 print(f"~/gate: {len(gate)} verdicts, {acc} accepted, {len(gate) - acc} rejected")
+# Gate against the ground truth: the pose TF gave at each scan's stamp (map -> odom
+# interpolated as the mapper looks it up) vs the simulator's true pose.
+import bisect
+def interp(samples, t):
+    ts = [s[0] for s in samples]
+    i = bisect.bisect_left(ts, t)
+    if i == 0 or i >= len(ts):
+        j = min(max(i, 0), len(ts) - 1)
+        return samples[j][1:] if abs(ts[j] - t) <= 0.1 else None
+    (t0, *a), (t1, *b) = samples[i - 1], samples[i]
+    f = (t - t0) / (t1 - t0) if t1 > t0 else 0.0
+    dyaw = math.atan2(math.sin(b[2] - a[2]), math.cos(b[2] - a[2]))
+    return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * dyaw)
+map_odom.sort(); odom_base.sort()
+faulty = faulty_rej = good = good_acc = 0
+for st, ratio, valid, on_wall, accepted in gate:
+    mo, ob, tr = interp(map_odom, st), interp(odom_base, st), truth.get(round(st, 4))
+    if mo is None or ob is None or tr is None:
+        continue
+    c, s_ = math.cos(mo[2]), math.sin(mo[2])
+    bx, by, byaw = mo[0] + c * ob[0] - s_ * ob[1], mo[1] + s_ * ob[0] + c * ob[1], mo[2] + ob[2]
+    err_m = math.hypot(bx - tr[0], by - tr[1])
+    err_deg = abs(math.degrees(math.atan2(math.sin(byaw - tr[2]), math.cos(byaw - tr[2]))))
+    if err_m >= 0.10 or err_deg >= 3.0:
+        faulty += 1; faulty_rej += accepted == 0.0
+    elif err_m < 0.03 and err_deg < 1.0:
+        good += 1; good_acc += accepted == 1.0
+print(f"gate vs ground truth: faulty {faulty}, rejected {100 * faulty_rej / max(1, faulty):.2f} %; well-localized {good}, accepted {100 * good_acc / max(1, good):.2f} %")
+assert faulty > 300 and faulty_rej / faulty >= 0.99, "faulty scans not rejected"
+assert good > 1500 and good_acc / good >= 0.95, "well-localized scans not accepted"
 assert all(found), f"obstacles missing from /map_updated: {[s for s, f in zip(shapes, found) if not f]}"
 assert precision >= 0.95, f"precision {precision:.3f}"
 assert len(gate) > 500 and 0 < len(gate) - acc < len(gate) / 2, "gate verdicts implausible"
