@@ -487,3 +487,122 @@ impl ObstacleMapper {
         (out, blobs)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tf::planar;
+    use bimscan_maps::grid::{GridGeometry, FREE};
+
+    /// A 4 x 4 m room at 5 cm: wall cells on the border, inner faces at 0.05 and 3.95 m.
+    fn room() -> OccupancyGrid {
+        let g = GridGeometry {
+            width: 80,
+            height: 80,
+            resolution: 0.05,
+            origin: [0.0, 0.0],
+        };
+        let mut m = OccupancyGrid::filled(g, FREE);
+        for k in 0..80 {
+            for (c, r) in [(k, 0), (k, 79), (0, k), (79, k)] {
+                m.set(c, r, OCCUPIED);
+            }
+        }
+        m
+    }
+
+    /// Exact ranges from `(x, y)` heading `yaw` to the room's inner faces, 0.25° beams.
+    fn ranges(x: f64, y: f64, yaw: f64) -> Vec<f32> {
+        (0..1081)
+            .map(|k| {
+                let a = yaw - 135f64.to_radians() + k as f64 * 0.25f64.to_radians();
+                let (c, s) = (a.cos(), a.sin());
+                let mut t = f64::INFINITY;
+                for (d, p, lo, hi) in [(c, x, 0.05, 3.95), (s, y, 0.05, 3.95)] {
+                    if d.abs() > 1e-12 {
+                        for face in [lo, hi] {
+                            let tt = (face - p) / d;
+                            if tt > 0.0 {
+                                t = t.min(tt);
+                            }
+                        }
+                    }
+                }
+                t as f32
+            })
+            .collect()
+    }
+
+    fn scan(r: &[f32]) -> Scan<'_> {
+        Scan {
+            stamp: 1.0,
+            angle_min: -135f32.to_radians(),
+            angle_increment: 0.25f32.to_radians(),
+            range_min: 0.06,
+            range_max: 10.0,
+            ranges: r,
+        }
+    }
+
+    #[test]
+    fn bad_parameters_maps_and_scans_are_named() {
+        let p = MapperParams {
+            direction_threshold: 1.5,
+            ..MapperParams::default()
+        };
+        let e = ObstacleMapper::new(room(), p).unwrap_err().to_string();
+        assert!(e.contains("direction_threshold"), "{e}");
+        let p = MapperParams {
+            near_wall_m: 0.0,
+            ..MapperParams::default()
+        };
+        let e = ObstacleMapper::new(room(), p).unwrap_err().to_string();
+        assert!(e.contains("near_wall_m"), "{e}");
+        let mut empty = room();
+        empty.data.pop();
+        assert!(matches!(
+            ObstacleMapper::new(empty, MapperParams::default()),
+            Err(MapperError::BadMap(_))
+        ));
+        let mut m = ObstacleMapper::new(room(), MapperParams::default()).unwrap();
+        let r = ranges(2.0, 2.0, 0.0);
+        let mut s = scan(&r);
+        s.angle_increment = f32::NAN;
+        assert!(matches!(
+            m.process(&s, &planar(2.0, 2.0, 0.0)),
+            Err(MapperError::BadScan(_))
+        ));
+        let mut s = scan(&r);
+        s.range_min = 20.0;
+        let e = m
+            .process(&s, &planar(2.0, 2.0, 0.0))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("range_min"), "{e}");
+        // No valid return: judged, not accepted, nothing integrated.
+        let nan = vec![f32::NAN; 1081];
+        let g = m.process(&scan(&nan), &planar(2.0, 2.0, 0.0)).unwrap();
+        assert!(!g.accepted && g.valid == 0 && g.ratio == 0.0);
+        assert_eq!(m.stats().rejected, 1);
+    }
+
+    #[test]
+    fn a_well_placed_scan_passes_and_shifted_or_turned_ones_do_not() {
+        let mut m = ObstacleMapper::new(room(), MapperParams::default()).unwrap();
+        let r = ranges(1.6, 2.3, 0.4);
+        let good = m.process(&scan(&r), &planar(1.6, 2.3, 0.4)).unwrap();
+        assert!(good.accepted, "{good:?}");
+        assert!(good.ratio > 0.95 && good.direction_ratio > 0.9, "{good:?}");
+        assert!(good.constraint > 100.0, "{good:?}");
+        // The same scan placed 10 cm off along x, or 3° off: refused.
+        let shifted = m.process(&scan(&r), &planar(1.7, 2.3, 0.4)).unwrap();
+        assert!(!shifted.accepted, "{shifted:?}");
+        assert!(shifted.direction_ratio < 0.5, "{shifted:?}");
+        let turned = m
+            .process(&scan(&r), &planar(1.6, 2.3, 0.4 + 3f64.to_radians()))
+            .unwrap();
+        assert!(!turned.accepted, "{turned:?}");
+        // Nothing but walls was seen: no obstacle evidence.
+        assert!(m.blobs().is_empty());
+    }
+}
