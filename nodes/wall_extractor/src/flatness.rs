@@ -193,8 +193,19 @@ impl SurfaceGrid {
         self.deviation[iv * self.nu + iu].is_finite()
     }
 
+    /// (u min, u max, v min, v max) over surface cells, else (a scan too sparse for any cell
+    /// to hold a surface estimate) over cells holding points; `None` when the grid is empty.
+    pub fn extent(&self) -> Option<[f64; 4]> {
+        self.surface_extent()
+            .or_else(|| self.extent_where(|iu, iv| self.counts[iv * self.nu + iu] > 0))
+    }
+
     /// (u min, u max, v min, v max) over surface cells, or `None` when there is none.
     pub fn surface_extent(&self) -> Option<[f64; 4]> {
+        self.extent_where(|iu, iv| self.is_surface(iu, iv))
+    }
+
+    fn extent_where(&self, keep: impl Fn(usize, usize) -> bool) -> Option<[f64; 4]> {
         let mut e = [
             f64::INFINITY,
             f64::NEG_INFINITY,
@@ -203,7 +214,7 @@ impl SurfaceGrid {
         ];
         for iv in 0..self.nv {
             for iu in 0..self.nu {
-                if self.is_surface(iu, iv) {
+                if keep(iu, iv) {
                     let (u, v) = self.centre(iu, iv);
                     let h = self.cell / 2.0;
                     e = [

@@ -245,31 +245,28 @@ pub fn inspect(
     let t = std::time::Instant::now();
     let pick = |c: PlaneClass| planes.iter().find(|p| p.class == c).map(|p| p.plane);
     let (floor, ceiling) = (pick(PlaneClass::Floor), pick(PlaneClass::Ceiling));
-    let walls: Vec<&segment::ExtractedPlane> = planes
+    // Walls and their flatness, kept together: a wall whose surface grid cannot be built
+    // (never for a wall of 100 points or more) drops out as a whole, so indices stay aligned.
+    let (walls, flat): (Vec<&segment::ExtractedPlane>, Vec<WallFlatness>) = planes
         .iter()
         .filter(|p| p.class == PlaneClass::Wall && p.points.len() >= 100)
-        .collect();
-    let flat: Vec<(WallFlatness, Vec<Point3<f64>>)> = walls
-        .iter()
-        .map(|w| {
+        .filter_map(|w| {
             let pts: Vec<Point3<f64>> = w
                 .points
                 .iter()
                 .map(|&i| cloud.points[i as usize].cast())
                 .collect();
-            let f = flatness::measure(&pts, &w.plane, &params.flatness);
-            (f, pts)
+            flatness::measure(&pts, &w.plane, &params.flatness).map(|f| (w, f))
         })
-        .filter_map(|(f, pts)| f.map(|f| (f, pts)))
-        .collect();
+        .unzip();
     let flatness_s = t.elapsed().as_secs_f64();
 
     let t = std::time::Instant::now();
     let inputs: Vec<WallInput> = walls
         .iter()
         .zip(&flat)
-        .map(|(w, (f, _))| {
-            let e = f.grid.surface_extent().unwrap_or([0.0; 4]);
+        .map(|(w, f)| {
+            let e = f.grid.extent().unwrap_or([0.0; 4]);
             WallInput {
                 plane: w.plane,
                 frame: f.grid.frame,
@@ -294,7 +291,7 @@ pub fn inspect(
         .collect();
     let m = matching::match_walls(&scanned, faces, &params.matching);
     let mut reports = Vec::with_capacity(walls.len());
-    for (i, ((w, (f, _)), d)) in walls.iter().zip(flat).zip(dims).enumerate() {
+    for (i, ((w, f), d)) in walls.iter().zip(flat).zip(dims).enumerate() {
         let face = m.assignment[i].map(|j| &faces[j]);
         let deviation_mm =
             face.map(|f| f.plane.signed_distance(&(scan_to_map * d.mid_point)) * 1e3);

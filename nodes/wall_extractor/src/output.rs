@@ -41,7 +41,7 @@ pub struct WallJson {
     pub tilt_mm_per_m: f64,
     /// Points on the wall.
     pub points: usize,
-    /// Flatness within tolerance.
+    /// Flatness measured and within tolerance (false also when no patch was measurable).
     pub pass: bool,
 }
 
@@ -331,8 +331,12 @@ fn report_html(
             opt(j.height_m, 4),
             opt(j.deviation_mm, 1),
             j.tilt_mm_per_m,
-            if j.pass { "" } else { "fail" },
-            if j.pass { "pass" } else { "fail" }
+            if j.pass || j.flatness_mm.is_none() { "" } else { "fail" },
+            match (j.flatness_mm, j.pass) {
+                (None, _) => "not measured",
+                (_, true) => "pass",
+                (_, false) => "fail",
+            }
         );
     }
     h.push_str("</table>");

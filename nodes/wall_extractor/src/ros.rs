@@ -86,7 +86,7 @@ pub fn markers(ins: &Inspection, frame: &str, stamp: (i32, u32), tolerance_mm: f
     }];
     for (i, w) in ins.walls.iter().enumerate() {
         let g = &w.flatness.grid;
-        let Some(e) = g.surface_extent() else {
+        let Some(e) = g.extent() else {
             continue;
         };
         let f = &g.frame;

@@ -96,7 +96,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             w.deviation_mm.map_or("-".into(), |d| format!("{d:.1}")),
             w.dims.tilt_mm_per_m,
             w.points,
-            if w.flatness.pass { "pass" } else { "FAIL" }
+            match (w.flatness.flatness_mm, w.flatness.pass) {
+                (None, _) => "flatness not measured (no 2 m patch with 75 % coverage)",
+                (_, true) => "pass",
+                (_, false) => "FAIL",
+            }
         );
     }
     println!(
