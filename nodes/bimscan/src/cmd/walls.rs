@@ -50,7 +50,7 @@ pub fn parse_transform(text: &str) -> anyhow::Result<Isometry3<f64>> {
                 .with_context(|| format!("--frame-transform: '{s}' is not a number"))
         })
         .collect::<anyhow::Result<_>>()?;
-    Ok(rigid_from_row_major(&nums).context("--frame-transform")?)
+    rigid_from_row_major(&nums).context("--frame-transform")
 }
 
 /// Runs `bimscan walls`.
