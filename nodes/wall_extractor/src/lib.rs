@@ -5,7 +5,9 @@
 //! other, door reveals and furniture rejected), one-to-one matching of wall planes to BIM wall
 //! faces ([`matching`]), 2 m straightedge flatness ([`flatness`]), as-built dimensions and
 //! the room wireframe ([`geometry`]); [`output`] writes `walls.json`, `wireframe.obj`, heat
-//! maps and `report.html`. [`sim`] builds known-answer rooms and scans them.
+//! maps and `report.html`. [`run`] goes from files to files (shared by `bimscan walls` and
+//! the node's service), [`ros`] turns an inspection into messages and markers. [`sim`]
+//! builds known-answer rooms and scans them.
 
 pub mod flatness;
 pub mod geometry;
