@@ -20,7 +20,8 @@ rooms:
   door_margin_m: 0.05           # added to the widest BIM door
   min_room_area_m2: 1.0
 candidate_spacing_m: 0.5
-candidates_per_room: 40
+candidates_per_room: 40        # lattice spacing sqrt(area / this) ...
+max_candidate_spacing_m: 3.0   # ... at most this (big open floors)
 room_coverage_target: 0.98
 floor_weight: 0.05
 floor_sample_m: 0.25

@@ -41,6 +41,9 @@ pub struct GridRay {
     done: bool,
     /// True once the ray has stepped out of the grid (or started outside it).
     left_grid: bool,
+    /// Start point and unit direction, for [`GridRay::skip_to`].
+    start: [f64; 2],
+    dir: [f64; 2],
 }
 
 impl GridRay {
@@ -51,8 +54,8 @@ impl GridRay {
         let dy = end[1] - start[1];
         let length = (dx * dx + dy * dy).sqrt();
         let finite = start.iter().chain(end.iter()).all(|v| v.is_finite());
-        let col = start[0].floor() as i64;
-        let row = start[1].floor() as i64;
+        let col = floor_i64(start[0]);
+        let row = floor_i64(start[1]);
         let (ux, uy) = if length > 0.0 {
             (dx / length, dy / length)
         } else {
@@ -85,7 +88,50 @@ impl GridRay {
             length,
             done: !(finite && inside),
             left_grid: !(finite && inside),
+            start,
+            dir: [ux, uy],
         }
+    }
+
+    /// Moves the ray on to distance `t` (cells from the start) without visiting the cells
+    /// in between: the next cell yielded is the one holding the point at `t`, with `entry`
+    /// = `t`. Callers that know a stretch holds nothing of interest (from a distance
+    /// transform, say) skip it this way. Distances at or behind the current cell's entry
+    /// change nothing; beyond the end the ray is done.
+    pub fn skip_to(&mut self, t: f64) {
+        if self.done || t <= self.entry {
+            return;
+        }
+        if t > self.length {
+            self.done = true;
+            return;
+        }
+        let p = [
+            self.start[0] + t * self.dir[0],
+            self.start[1] + t * self.dir[1],
+        ];
+        self.col = floor_i64(p[0]);
+        self.row = floor_i64(p[1]);
+        // t_delta = 1 / |u| (infinite along an axis the ray does not move on).
+        let axis = |pos: f64, cell: i64, step: i64, delta: f64| -> f64 {
+            match step {
+                1 => t + ((cell + 1) as f64 - pos) * delta,
+                -1 => t + (pos - cell as f64) * delta,
+                _ => f64::INFINITY,
+            }
+        };
+        self.t_max_col = axis(p[0], self.col, self.step_col, self.t_delta_col);
+        self.t_max_row = axis(p[1], self.row, self.step_row, self.t_delta_row);
+        self.entry = t;
+        if self.col < 0 || self.row < 0 || self.col >= self.width || self.row >= self.height {
+            self.done = true;
+            self.left_grid = true;
+        }
+    }
+
+    /// Distance (cells) at which the cell the ray is in was entered.
+    pub fn entry(&self) -> f64 {
+        self.entry
     }
 
     /// A ray between two points of the grid's frame (metres).
@@ -152,6 +198,13 @@ impl Iterator for GridRay {
         }
         Some(here)
     }
+}
+
+/// `x.floor() as i64` without the libm call (`floor` is not inlined on baseline x86-64).
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - i64::from((t as f64) > x)
 }
 
 /// What stopped a ray in [`cast`].
@@ -281,6 +334,23 @@ mod tests {
         assert_eq!(cast(ray, |_, _| false, |_| {}), RayEnd::Reached);
         let out = GridRay::new(5, 5, [2.5, 2.5], [20.5, 2.5]);
         assert_eq!(cast(out, |_, _| false, |_| {}), RayEnd::LeftGrid);
+    }
+
+    #[test]
+    fn skip_to_resumes_on_the_same_line() {
+        let a = [0.3, 0.7];
+        let b = [37.9, 21.2];
+        let all = cells(GridRay::new(40, 30, a, b));
+        let mut ray = GridRay::new(40, 30, a, b);
+        ray.next();
+        ray.skip_to(20.0);
+        let rest = cells(ray);
+        // The cells after the jump are a tail of the full traversal.
+        assert!(rest.len() < all.len() && !rest.is_empty());
+        assert_eq!(&all[all.len() - rest.len()..], &rest[..]);
+        let mut ray = GridRay::new(40, 30, a, b);
+        ray.skip_to(1e9);
+        assert_eq!(ray.next(), None);
     }
 
     #[test]

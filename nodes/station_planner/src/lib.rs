@@ -21,6 +21,8 @@ pub mod tour;
 pub mod visibility;
 
 use std::collections::VecDeque;
+
+use rayon::prelude::*;
 use std::time::Instant;
 
 use bimscan_maps::grid::morphology::Mask;
@@ -37,6 +39,11 @@ use robot::{robot_model, RobotModel};
 use select::{select, SelectParams};
 use tour::TourGrid;
 use visibility::{cover, targets, Coverage, SightLimits, Targets};
+
+/// Above this many tour-grid blocks the distance matrix runs on a coarser grid.
+const MATRIX_BLOCKS: usize = 100_000;
+/// Largest block edge of the distance matrix's grid, m.
+const MATRIX_BLOCK_MAX_M: f64 = 0.5;
 
 /// A station that was already scanned and must stay in the plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,6 +112,8 @@ pub struct PlanStats {
     pub from_verification: usize,
     /// Removed as redundant.
     pub removed: usize,
+    /// Inserted as registration bridges.
+    pub bridges: usize,
     /// Selection-order indices of stations without a registration partner.
     pub unregistered: Vec<usize>,
     /// Rooms without a reachable station position.
@@ -161,6 +170,10 @@ pub struct PlanDetail {
     pub station_sees: Vec<Vec<u32>>,
     /// Obstacles: occupied in `updated`, not in the BIM map.
     pub obstacles: Mask,
+    /// Every candidate evaluated (kept stations first).
+    pub candidates: Vec<Candidate>,
+    /// What each candidate sees (the set-cover instance the selection solved).
+    pub coverage: Coverage,
 }
 
 /// Plans stations (see the crate documentation).
@@ -262,6 +275,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         &g,
         &stencils,
         params.candidate_spacing_m,
+        params.max_candidate_spacing_m,
         params.candidates_per_room,
     ));
     stats.candidates = cands.len();
@@ -273,7 +287,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
     let tg = targets(&area, &walls, &rooms.labels, floor_step, floor_area);
     let limits = SightLimits::new(&params.scanner, robot.scanner_height_m, g.resolution);
     let cells: Vec<(usize, usize)> = cands.iter().map(|c| c.cell).collect();
-    let cov: Coverage = cover(&cells, &blocked, &tg, &limits);
+    let cov: Coverage = cover(&cells, &blocked, &reach.clearance, &tg, &limits);
     let t4 = Instant::now();
 
     // Selection.
@@ -307,17 +321,37 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         .copied()
         .filter(|k| !fixed.contains(k))
         .collect();
-    let tour_grid = TourGrid::new(
-        &reach.reachable,
-        (params.tour_cell_m / g.resolution).round().max(1.0) as usize,
-    );
+    let tour_factor = (params.tour_cell_m / g.resolution).round().max(1.0) as usize;
+    let tour_grid = TourGrid::new(&reach.reachable, tour_factor);
+    // The order needs a distance matrix (one search per station over the whole grid);
+    // on big floors it runs on blocks up to 2x coarser, capped at MATRIX_BLOCK_MAX_M so a
+    // block never holds reachable cells from both sides of a wall (they are two inscribed
+    // radii apart). The legs are then searched on the tour grid itself.
+    let max_factor = ((MATRIX_BLOCK_MAX_M
+        .min(robot.inscribed_radius_m() * std::f64::consts::SQRT_2)
+        / g.resolution)
+        .floor() as usize)
+        .max(tour_factor);
+    let matrix_factor = if tour_grid.blocks() > MATRIX_BLOCKS {
+        (tour_factor * 2).min(max_factor)
+    } else {
+        tour_factor
+    };
     let mut points = vec![reach.start_cell];
     points.extend(fresh.iter().map(|&k| cands[k].cell));
-    let d = tour_grid.distances(&points, g.resolution);
-    let (visit, tour_length_m) = tour::order(&d);
+    let d = if matrix_factor == tour_factor {
+        tour_grid.distances(&points, g.resolution)
+    } else {
+        TourGrid::new(&reach.reachable, matrix_factor).distances(&points, g.resolution)
+    };
+    let (visit, _) = tour::order(&d);
+    let legs: Vec<(Vec<(usize, usize)>, f64)> = visit
+        .par_windows(2)
+        .map(|leg| tour_grid.path_and_length(points[leg[0]], points[leg[1]], g.resolution))
+        .collect();
+    let tour_length_m: f64 = legs.iter().map(|l| l.1).sum();
     let mut path_cells = Vec::new();
-    for leg in visit.windows(2) {
-        let seg = tour_grid.path(points[leg[0]], points[leg[1]]);
+    for (seg, _) in legs {
         let skip = usize::from(!path_cells.is_empty());
         path_cells.extend(seg.into_iter().skip(skip));
     }
@@ -393,6 +427,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
     stats.from_rooms = sel.from_rooms;
     stats.from_verification = sel.from_verification;
     stats.removed = sel.removed;
+    stats.bridges = sel.bridges;
     stats.unregistered = sel.unregistered.clone();
     let secs = |a: Instant, b: Instant| (b - a).as_secs_f64();
     stats.seconds = [
@@ -431,6 +466,8 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
             coverable: sel.coverable,
             station_sees,
             obstacles,
+            candidates: cands,
+            coverage: cov,
         },
     })
 }

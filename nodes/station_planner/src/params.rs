@@ -109,8 +109,11 @@ pub struct PlannerParams {
     pub rooms: RoomSegParams,
     /// Smallest spacing of the candidate lattice, m.
     pub candidate_spacing_m: f64,
-    /// Aim for about this many candidates per room (big rooms get a coarser lattice).
+    /// Aim for about this many candidates per room (big rooms get a coarser lattice) ...
     pub candidates_per_room: usize,
+    /// ... but never a lattice coarser than this, m (a big open floor needs candidates
+    /// close enough together for neighbouring stations to register).
+    pub max_candidate_spacing_m: f64,
     /// Fraction of a room's coverable wall cells its own stations must see before the
     /// planner moves on (the global verification then closes every remaining gap).
     pub room_coverage_target: f64,
@@ -134,6 +137,7 @@ impl Default for PlannerParams {
             rooms: RoomSegParams::default(),
             candidate_spacing_m: 0.5,
             candidates_per_room: 40,
+            max_candidate_spacing_m: 3.0,
             room_coverage_target: 0.98,
             floor_weight: 0.05,
             floor_sample_m: 0.25,
@@ -242,6 +246,15 @@ impl PlannerParams {
                 "candidate_spacing_m",
                 self.candidate_spacing_m,
                 "must be in (0, 20) m",
+            );
+        }
+        if !(self.max_candidate_spacing_m >= self.candidate_spacing_m
+            && self.max_candidate_spacing_m < 50.0)
+        {
+            return bad(
+                "max_candidate_spacing_m",
+                self.max_candidate_spacing_m,
+                "must be in [candidate_spacing_m, 50) m",
             );
         }
         if self.candidates_per_room == 0 {

@@ -255,9 +255,11 @@ pub struct Candidate {
     pub room: u32,
 }
 
-/// Candidates: per room a lattice of spacing `max(min_spacing, sqrt(area / per_room))`,
-/// plus the room's cell of largest clearance, keeping only reachable cells where the
-/// footprint is clear at some yaw.
+/// Candidates: per room a lattice of spacing `sqrt(area / per_room)` clamped to
+/// [`min_spacing_m`, `max_spacing_m`], the room's cell of largest clearance, and on both
+/// sides of every door positions looking through it ([`door_candidates`]), keeping only
+/// reachable cells where the footprint is clear at some yaw.
+#[allow(clippy::too_many_arguments)]
 pub fn candidates(
     reach: &Reach,
     blocked: &Mask,
@@ -265,13 +267,16 @@ pub fn candidates(
     geometry: &GridGeometry,
     stencils: &FootprintStencils,
     min_spacing_m: f64,
+    max_spacing_m: f64,
     per_room: usize,
 ) -> Vec<Candidate> {
     let w = blocked.width;
     let res = geometry.resolution;
     let step: Vec<usize> = std::iter::once(1)
         .chain(rooms.rooms.iter().map(|room| {
-            let s = (room.area_m2 / per_room as f64).sqrt().max(min_spacing_m);
+            let s = (room.area_m2 / per_room as f64)
+                .sqrt()
+                .clamp(min_spacing_m, max_spacing_m.max(min_spacing_m));
             ((s / res).round() as usize).max(1)
         }))
         .collect();
@@ -312,6 +317,70 @@ pub fn candidates(
                     yaw,
                     room: room as u32,
                 });
+            }
+        }
+    }
+    out.extend(door_candidates(reach, blocked, rooms, geometry, stencils));
+    out
+}
+
+/// Distances from a door's centre at which [`door_candidates`] places stations, m.
+pub const DOOR_DISTANCES_M: [f64; 3] = [0.9, 1.6, 2.5];
+
+/// Stations that look through the doors: per door, per side and per distance of
+/// [`DOOR_DISTANCES_M`], the reachable cell with the largest clearance among 24 directions
+/// from the door's centre (in front of an opening is open room, beside it is wall). A
+/// station there sees a wide wedge of the next room, which is what lets the first station
+/// of a room register with the stations of the room before.
+pub fn door_candidates(
+    reach: &Reach,
+    blocked: &Mask,
+    rooms: &RoomMap,
+    geometry: &GridGeometry,
+    stencils: &FootprintStencils,
+) -> Vec<Candidate> {
+    let (w, h) = (blocked.width as f64, blocked.height as f64);
+    let mut out = Vec::new();
+    for door in &rooms.doors {
+        let centre = [
+            (door.center[0] - geometry.origin[0]) / geometry.resolution,
+            (door.center[1] - geometry.origin[1]) / geometry.resolution,
+        ];
+        for d in DOOR_DISTANCES_M {
+            let dist = d / geometry.resolution;
+            // Best (clearance, cell) per side.
+            let mut best: [Option<(f32, usize)>; 2] = [None, None];
+            for k in 0..24 {
+                let a = std::f64::consts::TAU * k as f64 / 24.0;
+                let (x, y) = (centre[0] + dist * a.cos(), centre[1] + dist * a.sin());
+                if x < 0.0 || y < 0.0 || x >= w || y >= h {
+                    continue;
+                }
+                let i = y as usize * blocked.width + x as usize;
+                if !reach.reachable.data[i] {
+                    continue;
+                }
+                let room = rooms.labels[i];
+                let side = if room == door.rooms.0 {
+                    0
+                } else if room == door.rooms.1 {
+                    1
+                } else {
+                    continue;
+                };
+                if best[side].is_none_or(|b| reach.clearance[i] > b.0) {
+                    best[side] = Some((reach.clearance[i], i));
+                }
+            }
+            for (_, i) in best.into_iter().flatten() {
+                let (c, r) = (i % blocked.width, i / blocked.width);
+                if let Some(yaw) = stencils.clear_yaw(blocked, &reach.clearance, c, r) {
+                    out.push(Candidate {
+                        cell: (c, r),
+                        yaw,
+                        room: rooms.labels[i],
+                    });
+                }
             }
         }
     }

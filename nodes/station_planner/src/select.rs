@@ -1,12 +1,14 @@
 //! Choosing stations from the candidates: greedy per room (seed 001, Algorithm 1) to a
 //! coverage target, a global verification pass that closes every remaining gap in the
 //! coverable wall surface, then redundancy removal; every pick keeps the registration
-//! overlap with an earlier station.
+//! overlap with an earlier station; a station left without one gets a bridge inserted
+//! before it where a candidate can link it.
 //!
 //! Gains only shrink as stations are added (coverage is submodular), so the greedy steps
 //! use lazy evaluation: a heap of stale upper bounds, re-scored when popped.
 
-use std::collections::{BinaryHeap, VecDeque};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 
 use crate::visibility::{Coverage, Targets};
 
@@ -38,6 +40,8 @@ pub struct Selection {
     pub from_verification: usize,
     /// Stations removed as redundant.
     pub removed: usize,
+    /// Stations inserted as registration bridges.
+    pub bridges: usize,
     /// Stations (indices into `stations`) with no earlier partner to register with.
     pub unregistered: Vec<usize>,
 }
@@ -51,116 +55,231 @@ struct Ctx<'a> {
     floor_w: u64,
 }
 
+const NONE: u32 = u32::MAX;
+
+/// Which chosen stations see each target, as linked lists (entries appended as stations
+/// are taken), so that a candidate's overlap with every chosen station costs one pass over
+/// its own targets.
+struct Owners {
+    head: Vec<u32>,
+    next: Vec<u32>,
+    station: Vec<u32>,
+}
+
+impl Owners {
+    fn new(n_targets: usize) -> Self {
+        Self {
+            head: vec![NONE; n_targets],
+            next: Vec::new(),
+            station: Vec::new(),
+        }
+    }
+
+    fn add(&mut self, station: usize, ids: &[u32]) {
+        for &id in ids {
+            let e = self.next.len() as u32;
+            self.next.push(self.head[id as usize]);
+            self.station.push(station as u32);
+            self.head[id as usize] = e;
+        }
+    }
+}
+
 impl Ctx<'_> {
-    fn overlap(&self, a: usize, b: usize) -> (usize, usize) {
-        let (la, lb) = (self.cov.of(a), self.cov.of(b));
-        let (mut i, mut j, mut walls, mut floor) = (0, 0, 0, 0);
-        while i < la.len() && j < lb.len() {
-            match la[i].cmp(&lb[j]) {
-                std::cmp::Ordering::Less => i += 1,
-                std::cmp::Ordering::Greater => j += 1,
-                std::cmp::Ordering::Equal => {
-                    if self.targets.is_wall(la[i]) {
-                        walls += 1;
-                    } else {
-                        floor += 1;
-                    }
-                    i += 1;
-                    j += 1;
+    /// Does candidate `k` share the registration overlap with one of the first `n` chosen
+    /// stations (in `owners`)? True when `n` is 0 (the first station needs no partner).
+    fn registers_with_first(&self, k: usize, n: usize, owners: &Owners) -> bool {
+        if n == 0 {
+            return true;
+        }
+        let mut walls = vec![0usize; n];
+        let mut floor = vec![0usize; n];
+        for &id in self.cov.of(k) {
+            let wall = self.targets.is_wall(id);
+            let mut e = owners.head[id as usize];
+            while e != NONE {
+                let s = owners.station[e as usize] as usize;
+                e = owners.next[e as usize];
+                if s >= n {
+                    continue;
+                }
+                let c = if wall { &mut walls[s] } else { &mut floor[s] };
+                *c += 1;
+                let need = if wall {
+                    self.p.min_overlap_wall
+                } else {
+                    self.p.min_overlap_floor
+                };
+                if *c >= need {
+                    return true;
                 }
             }
         }
-        (walls, floor)
+        false
     }
 
-    fn registers(&self, a: usize, b: usize) -> bool {
-        let (w, f) = self.overlap(a, b);
-        w >= self.p.min_overlap_wall || f >= self.p.min_overlap_floor
+    /// Owner lists of the stations `list` (candidate indices), by position.
+    fn owners_of(&self, list: &[usize]) -> Owners {
+        let mut o = Owners::new(self.targets.len());
+        for (i, &k) in list.iter().enumerate() {
+            o.add(i, self.cov.of(k));
+        }
+        o
     }
 
-    fn registers_with_any(&self, k: usize, chosen: &[usize]) -> bool {
-        chosen.is_empty() || chosen.iter().any(|&s| self.registers(k, s))
+    /// Positions in `list` (after the first) with no registration partner before them.
+    fn unregistered_in_order(&self, list: &[usize]) -> Vec<usize> {
+        let owners = self.owners_of(list);
+        (1..list.len())
+            .filter(|&i| !self.registers_with_first(list[i], i, &owners))
+            .collect()
+    }
+
+    /// `links[a][b]`: stations `a` and `b` (positions in `owners`) share the registration
+    /// overlap.
+    fn links(&self, owners: &Owners, n: usize) -> Vec<Vec<bool>> {
+        let mut walls = vec![vec![0usize; n]; n];
+        let mut floor = vec![vec![0usize; n]; n];
+        let mut here = Vec::new();
+        for id in 0..self.targets.len() {
+            here.clear();
+            let mut e = owners.head[id];
+            while e != NONE {
+                here.push(owners.station[e as usize] as usize);
+                e = owners.next[e as usize];
+            }
+            let m = if self.targets.is_wall(id as u32) {
+                &mut walls
+            } else {
+                &mut floor
+            };
+            for (x, &a) in here.iter().enumerate() {
+                for &b in &here[x + 1..] {
+                    m[a][b] += 1;
+                    m[b][a] += 1;
+                }
+            }
+        }
+        (0..n)
+            .map(|a| {
+                (0..n)
+                    .map(|b| {
+                        a != b
+                            && (walls[a][b] >= self.p.min_overlap_wall
+                                || floor[a][b] >= self.p.min_overlap_floor)
+                    })
+                    .collect()
+            })
+            .collect()
     }
 }
 
 /// Lazy greedy: repeatedly takes the candidate of `pool` with the largest `gain` (which
 /// must only shrink as `seen_by` grows) that registers with an earlier station, until
-/// `done` says so or nothing gains. Returns how many it added.
-#[allow(clippy::too_many_arguments)]
+/// `done` says so or nothing gains. When no candidate with a gain registers, the best of
+/// them is taken anyway and recorded in `unregistered` (later picks may register with it;
+/// [`select`] then tries to bridge what is left). Returns how many it added.
 fn lazy_greedy(
     ctx: &Ctx,
     pool: &[usize],
-    chosen: &mut Vec<usize>,
-    seen_by: &mut [u16],
+    st: &mut State,
     gain: &dyn Fn(usize, &[u16]) -> u64,
-    done: &dyn Fn(&[u16], &[usize]) -> bool,
+    done: &dyn Fn(&[u16]) -> bool,
     must_pick_one: bool,
-    unregistered: &mut Vec<usize>,
 ) -> usize {
-    let mut heap: BinaryHeap<(u64, std::cmp::Reverse<usize>)> = pool
+    let mut heap: BinaryHeap<(u64, Reverse<usize>)> = pool
         .iter()
-        .map(|&k| (gain(k, seen_by), std::cmp::Reverse(k)))
+        .map(|&k| (gain(k, &st.seen_by), Reverse(k)))
         .filter(|g| g.0 > 0 || must_pick_one)
         .collect();
-    let mut deferred: Vec<(u64, usize)> = Vec::new();
+    let mut deferred: Vec<usize> = Vec::new();
     let mut added = 0;
+    // `done` only changes when a station is taken.
+    let mut finished = done(&st.seen_by);
     loop {
-        if done(seen_by, chosen) && (!must_pick_one || added > 0) {
+        let need_one = must_pick_one && added == 0;
+        if finished && !need_one {
             break;
         }
-        let Some((bound, std::cmp::Reverse(k))) = heap.pop() else {
-            // Nothing registers: take the best deferred one and record it.
-            let Some(&(g, k)) = deferred.iter().max_by_key(|d| d.0) else {
-                break;
-            };
-            if g == 0 && !(must_pick_one && added == 0) {
-                break;
+        // The best candidate with a gain: stale bounds are re-scored until one holds.
+        let mut top = None;
+        while let Some((bound, Reverse(k))) = heap.pop() {
+            let g = gain(k, &st.seen_by);
+            if g < bound {
+                if g > 0 || need_one {
+                    heap.push((g, Reverse(k)));
+                }
+                continue;
             }
-            unregistered.push(chosen.len());
-            take(ctx, k, chosen, seen_by);
-            added += 1;
-            deferred.retain(|d| d.1 != k);
-            heap.extend(
-                deferred
-                    .drain(..)
-                    .map(|(_, k)| (gain(k, seen_by), std::cmp::Reverse(k))),
-            );
-            continue;
+            if g > 0 || need_one {
+                top = Some(k);
+            }
+            break;
+        }
+        let pick = match top {
+            Some(k) => {
+                if !ctx.registers_with_first(k, st.chosen.len(), &st.owners) {
+                    deferred.push(k);
+                    continue;
+                }
+                k
+            }
+            None => {
+                // Nothing that gains registers: take the best deferred one and record it.
+                let best = deferred
+                    .iter()
+                    .map(|&k| (gain(k, &st.seen_by), Reverse(k)))
+                    .filter(|&(g, _)| g > 0 || need_one)
+                    .max();
+                let Some((_, Reverse(k))) = best else {
+                    break;
+                };
+                st.unregistered.push(st.chosen.len());
+                k
+            }
         };
-        let g = gain(k, seen_by);
-        if g < bound {
-            if g > 0 || (must_pick_one && added == 0) {
-                heap.push((g, std::cmp::Reverse(k)));
-            }
-            continue;
-        }
-        if g == 0 && !(must_pick_one && added == 0) {
-            break;
-        }
-        if !ctx.registers_with_any(k, chosen) {
-            deferred.push((g, k));
-            continue;
-        }
-        take(ctx, k, chosen, seen_by);
+        st.take(ctx, pick);
         added += 1;
+        finished = done(&st.seen_by);
+        // The new station may be the partner the deferred ones lacked.
+        deferred.retain(|&k| k != pick);
         heap.extend(
             deferred
                 .drain(..)
-                .map(|(_, k)| (gain(k, seen_by), std::cmp::Reverse(k))),
+                .map(|k| (gain(k, &st.seen_by), Reverse(k)))
+                .filter(|g| g.0 > 0),
         );
     }
     added
 }
 
-fn take(ctx: &Ctx, k: usize, chosen: &mut Vec<usize>, seen_by: &mut [u16]) {
-    chosen.push(k);
-    for &id in ctx.cov.of(k) {
-        seen_by[id as usize] = seen_by[id as usize].saturating_add(1);
+/// The growing selection.
+struct State {
+    chosen: Vec<usize>,
+    seen_by: Vec<u16>,
+    owners: Owners,
+    unregistered: Vec<usize>,
+}
+
+impl State {
+    fn take(&mut self, ctx: &Ctx, k: usize) {
+        let ids = ctx.cov.of(k);
+        self.owners.add(self.chosen.len(), ids);
+        self.chosen.push(k);
+        for &id in ids {
+            self.seen_by[id as usize] = self.seen_by[id as usize].saturating_add(1);
+        }
     }
 }
 
 /// Chooses stations. `cand_room[k]`: room of candidate `k`; `room_order`: rooms in the
 /// order to plan them (from the start room outwards); `fixed`: candidates already scanned.
+///
+/// Two orders of work are run and the one with fewer unregistered, then fewer stations is
+/// kept: the paper's (each room to its target with its own candidates, then the global
+/// verification) and the global greedy first (verification from nothing, then a station
+/// for every room still without one). The first follows how surveyors work; the second
+/// wins where one position covers the walls of two rooms.
 pub fn select(
     cov: &Coverage,
     targets: &Targets,
@@ -168,6 +287,26 @@ pub fn select(
     room_order: &[u32],
     fixed: &[usize],
     p: SelectParams,
+) -> Selection {
+    let rooms_first = select_with(cov, targets, cand_room, room_order, fixed, p, true);
+    let global_first = select_with(cov, targets, cand_room, room_order, fixed, p, false);
+    let key = |s: &Selection| (s.unregistered.len(), s.stations.len());
+    if key(&global_first) < key(&rooms_first) {
+        global_first
+    } else {
+        rooms_first
+    }
+}
+
+/// [`select`] with the per-room stage first (`rooms_first`) or last.
+fn select_with(
+    cov: &Coverage,
+    targets: &Targets,
+    cand_room: &[u32],
+    room_order: &[u32],
+    fixed: &[usize],
+    p: SelectParams,
+    rooms_first: bool,
 ) -> Selection {
     let ctx = Ctx {
         cov,
@@ -180,11 +319,14 @@ pub fn select(
     for &id in &cov.ids {
         coverable[id as usize] = true;
     }
-    let mut seen_by = vec![0u16; n_t];
-    let mut chosen: Vec<usize> = Vec::new();
-    let mut unregistered = Vec::new();
+    let mut st = State {
+        chosen: Vec::new(),
+        seen_by: vec![0u16; n_t],
+        owners: Owners::new(n_t),
+        unregistered: Vec::new(),
+    };
     for &k in fixed {
-        take(&ctx, k, &mut chosen, &mut seen_by);
+        st.take(&ctx, k);
     }
     let wt = |id: u32| {
         if targets.is_wall(id) {
@@ -193,88 +335,110 @@ pub fn select(
             ctx.floor_w
         }
     };
+    // Candidates and coverable wall cells by room, gathered once.
+    let n_rooms = cand_room
+        .iter()
+        .copied()
+        .chain(targets.room.iter().copied())
+        .max()
+        .unwrap_or(0) as usize
+        + 1;
+    let mut pools: Vec<Vec<usize>> = vec![Vec::new(); n_rooms];
+    for (k, &r) in cand_room.iter().enumerate().take(cov.len()) {
+        pools[r as usize].push(k);
+    }
+    let mut walls_of_room: Vec<Vec<u32>> = vec![Vec::new(); n_rooms];
+    for id in 0..targets.n_wall {
+        if coverable[id] {
+            walls_of_room[targets.room[id] as usize].push(id as u32);
+        }
+    }
 
     // 1. Per room, Algorithm 1 until the room's coverable walls reach the target.
-    let mut from_rooms = 0;
-    for &room in room_order {
-        let pool: Vec<usize> = (0..cov.len()).filter(|&k| cand_room[k] == room).collect();
-        if pool.is_empty() {
-            continue;
+    let per_room = |st: &mut State| {
+        let mut from_rooms = 0;
+        for &room in room_order {
+            let Some(pool) = pools.get(room as usize).filter(|p| !p.is_empty()) else {
+                continue;
+            };
+            let room_walls = &walls_of_room[room as usize];
+            let need = (p.room_target * room_walls.len() as f64).ceil() as usize;
+            let has_station = st.chosen.iter().any(|&k| cand_room[k] == room);
+            let gain = |k: usize, seen: &[u16]| -> u64 {
+                cov.of(k)
+                    .iter()
+                    .filter(|&&id| seen[id as usize] == 0 && targets.room[id as usize] == room)
+                    .map(|&id| wt(id))
+                    .sum()
+            };
+            let done = |seen: &[u16]| {
+                room_walls
+                    .iter()
+                    .filter(|&&id| seen[id as usize] > 0)
+                    .count()
+                    >= need
+            };
+            from_rooms += lazy_greedy(&ctx, pool, st, &gain, &done, !has_station);
         }
-        let room_walls: Vec<u32> = (0..targets.n_wall as u32)
-            .filter(|&id| targets.room[id as usize] == room && coverable[id as usize])
-            .collect();
-        let need = (p.room_target * room_walls.len() as f64).ceil() as usize;
-        let has_station = chosen.iter().any(|&k| cand_room[k] == room);
-        let gain = |k: usize, seen: &[u16]| -> u64 {
-            cov.of(k)
-                .iter()
-                .filter(|&&id| seen[id as usize] == 0 && targets.room[id as usize] == room)
-                .map(|&id| wt(id))
-                .sum()
-        };
-        let done = |seen: &[u16], _: &[usize]| {
-            room_walls
-                .iter()
-                .filter(|&&id| seen[id as usize] > 0)
-                .count()
-                >= need
-        };
-        from_rooms += lazy_greedy(
-            &ctx,
-            &pool,
-            &mut chosen,
-            &mut seen_by,
-            &gain,
-            &done,
-            !has_station,
-            &mut unregistered,
-        );
-    }
+        from_rooms
+    };
 
     // 2. Verification over the whole area: every coverable wall cell must be seen.
     let all: Vec<usize> = (0..cov.len()).collect();
     let gain = |k: usize, seen: &[u16]| -> u64 {
-        let walls: u64 = cov
-            .of(k)
-            .iter()
-            .filter(|&&id| targets.is_wall(id) && seen[id as usize] == 0)
-            .count() as u64;
+        let (mut walls, mut floor) = (0u64, 0u64);
+        for &id in cov.of(k) {
+            if seen[id as usize] == 0 {
+                if targets.is_wall(id) {
+                    walls += 1;
+                } else {
+                    floor += 1;
+                }
+            }
+        }
         if walls == 0 {
             return 0;
         }
-        walls * SCALE as u64
-            + cov
-                .of(k)
-                .iter()
-                .filter(|&&id| !targets.is_wall(id) && seen[id as usize] == 0)
-                .count() as u64
-                * ctx.floor_w
+        walls * SCALE as u64 + floor * ctx.floor_w
     };
-    let done =
-        |seen: &[u16], _: &[usize]| (0..targets.n_wall).all(|id| !coverable[id] || seen[id] > 0);
-    let from_verification = lazy_greedy(
-        &ctx,
-        &all,
-        &mut chosen,
-        &mut seen_by,
-        &gain,
-        &done,
-        false,
-        &mut unregistered,
-    );
+    let done = |seen: &[u16]| (0..targets.n_wall).all(|id| !coverable[id] || seen[id] > 0);
+    let mut from_rooms = 0;
+    let from_verification;
+    if rooms_first {
+        from_rooms += per_room(&mut st);
+        from_verification = lazy_greedy(&ctx, &all, &mut st, &gain, &done, false);
+    } else {
+        from_verification = lazy_greedy(&ctx, &all, &mut st, &gain, &done, false);
+        // Every room with candidates still gets a station: the best registering one.
+        for &room in room_order {
+            let Some(pool) = pools.get(room as usize).filter(|p| !p.is_empty()) else {
+                continue;
+            };
+            if st.chosen.iter().any(|&k| cand_room[k] == room) {
+                continue;
+            }
+            let any = |k: usize, seen: &[u16]| -> u64 {
+                cov.of(k)
+                    .iter()
+                    .filter(|&&id| seen[id as usize] == 0)
+                    .map(|&id| wt(id))
+                    .sum()
+            };
+            from_rooms += lazy_greedy(&ctx, pool, &mut st, &any, &|_: &[u16]| true, true);
+        }
+    }
 
     // 3. Redundancy removal: drop stations whose wall cells others all see, keeping one
-    //    station per room and the registration graph connected.
+    //    station per room and every station's registration partner.
+    let State {
+        chosen,
+        mut seen_by,
+        owners,
+        ..
+    } = st;
     let n_fixed = fixed.len();
     let mut alive = vec![true; chosen.len()];
-    let links: Vec<Vec<bool>> = (0..chosen.len())
-        .map(|a| {
-            (0..chosen.len())
-                .map(|b| a != b && ctx.registers(chosen[a], chosen[b]))
-                .collect()
-        })
-        .collect();
+    let links = ctx.links(&owners, chosen.len());
     let unique = |s: usize, seen: &[u16]| {
         cov.of(chosen[s])
             .iter()
@@ -284,6 +448,7 @@ pub fn select(
     let mut order: Vec<usize> = (n_fixed..chosen.len()).collect();
     order.sort_by_key(|&s| (unique(s, &seen_by), cov.of(chosen[s]).len()));
     let mut removed = 0;
+    let mut lonely = count_unregistered(&links, &alive);
     for s in order {
         if unique(s, &seen_by) > 0 {
             continue;
@@ -295,53 +460,222 @@ pub fn select(
             continue;
         }
         alive[s] = false;
-        if !connected(&links, &alive) {
+        let now = count_unregistered(&links, &alive);
+        if now > lonely {
             alive[s] = true;
             continue;
         }
+        lonely = now;
         for &id in cov.of(chosen[s]) {
             seen_by[id as usize] -= 1;
         }
         removed += 1;
     }
-    let kept: Vec<usize> = chosen
+    let mut kept: Vec<usize> = chosen
         .iter()
         .zip(&alive)
         .filter(|(_, &a)| a)
         .map(|(&k, _)| k)
         .collect();
-    // Registration check in the final selection order.
-    let unregistered: Vec<usize> = (1..kept.len())
-        .filter(|&i| !kept[..i].iter().any(|&e| ctx.registers(kept[i], e)))
-        .collect();
+
+    // 4. Two for one: where one candidate sees every wall cell that only a pair of
+    //    stations sees, it replaces both (keeping rooms and registration as they were).
+    let seers = SeenBy::new(cov, n_t);
+    let mut swaps = 0;
+    let is_fixed = |k: usize| fixed.contains(&k);
+    let mut a = 0;
+    let mut lonely = ctx.unregistered_in_order(&kept).len();
+    while a < kept.len() {
+        let mut done_a = true;
+        if !is_fixed(kept[a]) {
+            // Partners: stations sharing a wall cell with `a`.
+            let mut partners: Vec<usize> = Vec::new();
+            let owners = ctx.owners_of(&kept);
+            for &id in cov.of(kept[a]) {
+                if !targets.is_wall(id) {
+                    continue;
+                }
+                let mut e = owners.head[id as usize];
+                while e != NONE {
+                    let b = owners.station[e as usize] as usize;
+                    e = owners.next[e as usize];
+                    if b > a && !is_fixed(kept[b]) && !partners.contains(&b) {
+                        partners.push(b);
+                    }
+                }
+            }
+            for b in partners {
+                let (ka, kb) = (kept[a], kept[b]);
+                let sees = |k: usize, id: u32| cov.of(k).binary_search(&id).is_ok();
+                // Wall cells no other station sees.
+                let mut only: Vec<u32> = Vec::new();
+                for &id in cov.of(ka).iter().chain(cov.of(kb)) {
+                    if targets.is_wall(id) {
+                        let n = u16::from(sees(ka, id)) + u16::from(sees(kb, id));
+                        if seen_by[id as usize] == n {
+                            only.push(id);
+                        }
+                    }
+                }
+                only.sort_unstable();
+                only.dedup();
+                let Some(&first) = only.first() else {
+                    continue;
+                };
+                // Rooms that would lose their last station.
+                let alone = |k: usize| {
+                    let r = cand_room[k];
+                    !kept
+                        .iter()
+                        .any(|&o| o != ka && o != kb && cand_room[o] == r)
+                };
+                let need_room: Vec<u32> = [ka, kb]
+                    .iter()
+                    .filter(|&&k| alone(k))
+                    .map(|&k| cand_room[k])
+                    .collect();
+                let (lo, hi) = (
+                    seers.offsets[first as usize],
+                    seers.offsets[first as usize + 1],
+                );
+                let best = seers.cands[lo..hi]
+                    .iter()
+                    .map(|&c| c as usize)
+                    .filter(|&c| {
+                        !kept.contains(&c)
+                            && need_room.iter().all(|&r| cand_room[c] == r)
+                            && only.iter().all(|&id| sees(c, id))
+                    })
+                    .max_by_key(|&c| (cov.of(c).len(), Reverse(c)));
+                let Some(c) = best else {
+                    continue;
+                };
+                let mut trial: Vec<usize> = kept.clone();
+                trial[a] = c;
+                trial.remove(b);
+                let now = ctx.unregistered_in_order(&trial).len();
+                if now > lonely {
+                    continue;
+                }
+                lonely = now;
+                for &id in cov.of(ka).iter().chain(cov.of(kb)) {
+                    seen_by[id as usize] -= 1;
+                }
+                for &id in cov.of(c) {
+                    seen_by[id as usize] += 1;
+                }
+                kept = trial;
+                swaps += 1;
+                done_a = false;
+                break;
+            }
+        }
+        if done_a {
+            a += 1;
+        }
+    }
+
+    // 5. Bridges: a station without an earlier partner gets one inserted before it, a
+    //    candidate that registers with it and with a station before it.
+    let mut bridges = 0;
+    let mut unregistered = ctx.unregistered_in_order(&kept);
+    if !unregistered.is_empty() {
+        let mut i = 0;
+        let mut owners = ctx.owners_of(&kept);
+        while i < kept.len() {
+            if i == 0 || ctx.registers_with_first(kept[i], i, &owners) {
+                i += 1;
+                continue;
+            }
+            let shared = seers.overlaps(cov.of(kept[i]), targets);
+            let bridge = shared
+                .iter()
+                .filter(|&&(b, w, f)| {
+                    (w >= p.min_overlap_wall || f >= p.min_overlap_floor)
+                        && !kept.contains(&b)
+                        && ctx.registers_with_first(b, i, &owners)
+                })
+                .max_by_key(|&&(b, w, f)| (w * SCALE as usize + f, Reverse(b)));
+            if let Some(&(b, _, _)) = bridge {
+                kept.insert(i, b);
+                for &id in cov.of(b) {
+                    seen_by[id as usize] = seen_by[id as usize].saturating_add(1);
+                }
+                bridges += 1;
+                owners = ctx.owners_of(&kept);
+                i += 2;
+            } else {
+                i += 1;
+            }
+        }
+        unregistered = ctx.unregistered_in_order(&kept);
+    }
     Selection {
         stations: kept,
         coverable,
         seen_by,
         from_rooms,
         from_verification,
-        removed,
+        bridges,
+        removed: removed + swaps,
         unregistered,
     }
 }
 
-/// Is the graph of live stations connected?
-fn connected(links: &[Vec<bool>], alive: &[bool]) -> bool {
-    let Some(first) = alive.iter().position(|&a| a) else {
-        return true;
-    };
-    let mut seen = vec![false; alive.len()];
-    seen[first] = true;
-    let mut queue = VecDeque::from([first]);
-    while let Some(a) = queue.pop_front() {
-        for b in 0..alive.len() {
-            if alive[b] && !seen[b] && links[a][b] {
-                seen[b] = true;
-                queue.push_back(b);
+/// For each target, the candidates that see it (the transpose of [`Coverage`]).
+struct SeenBy {
+    offsets: Vec<usize>,
+    cands: Vec<u32>,
+}
+
+impl SeenBy {
+    fn new(cov: &Coverage, n_targets: usize) -> Self {
+        let mut offsets = vec![0usize; n_targets + 1];
+        for &id in &cov.ids {
+            offsets[id as usize + 1] += 1;
+        }
+        for i in 0..n_targets {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut cands = vec![0u32; cov.ids.len()];
+        for k in 0..cov.len() {
+            for &id in cov.of(k) {
+                cands[fill[id as usize]] = k as u32;
+                fill[id as usize] += 1;
             }
         }
+        Self { offsets, cands }
     }
-    (0..alive.len()).all(|i| !alive[i] || seen[i])
+
+    /// Every candidate sharing a target with `ids`: (candidate, shared walls, shared floor).
+    fn overlaps(&self, ids: &[u32], targets: &Targets) -> Vec<(usize, usize, usize)> {
+        let mut count: std::collections::HashMap<u32, (usize, usize)> = Default::default();
+        for &id in ids {
+            let wall = targets.is_wall(id);
+            let (a, b) = (self.offsets[id as usize], self.offsets[id as usize + 1]);
+            for &k in &self.cands[a..b] {
+                let e = count.entry(k).or_default();
+                if wall {
+                    e.0 += 1;
+                } else {
+                    e.1 += 1;
+                }
+            }
+        }
+        count
+            .into_iter()
+            .map(|(k, (w, f))| (k as usize, w, f))
+            .collect()
+    }
+}
+
+/// Live stations (in order) without a live registration partner before them.
+fn count_unregistered(links: &[Vec<bool>], alive: &[bool]) -> usize {
+    let live: Vec<usize> = (0..alive.len()).filter(|&i| alive[i]).collect();
+    (1..live.len())
+        .filter(|&n| !live[..n].iter().any(|&j| links[live[n]][j]))
+        .count()
 }
 
 #[cfg(test)]

@@ -10,16 +10,19 @@ use rayon::prelude::*;
 
 use bimscan_maps::grid::morphology::Mask;
 
-/// The coarse grid the tour runs on.
+/// The coarse grid the tour runs on. Blocks are stored with a one-block impassable border
+/// so that the search's neighbour steps need no bounds checks.
 #[derive(Debug, Clone)]
 pub struct TourGrid {
     factor: usize,
+    /// Padded width (blocks + 2).
     width: usize,
-    height: usize,
     passable: Vec<bool>,
-    /// Per block, the reachable fine cell nearest its centre (for path output).
+    /// Per padded block, the reachable fine cell nearest its centre (for path output).
     rep: Vec<u32>,
     fine_width: usize,
+    /// Index steps to the 8 neighbours and their costs.
+    steps: [(isize, u32); 8],
 }
 
 const UNREACHED: u32 = u32::MAX;
@@ -28,7 +31,10 @@ impl TourGrid {
     /// Coarsens `reachable` by `factor` cells per block edge.
     pub fn new(reachable: &Mask, factor: usize) -> Self {
         let f = factor.max(1);
-        let (w, h) = (reachable.width.div_ceil(f), reachable.height.div_ceil(f));
+        let (w, h) = (
+            reachable.width.div_ceil(f) + 2,
+            reachable.height.div_ceil(f) + 2,
+        );
         let mut passable = vec![false; w * h];
         let mut rep = vec![u32::MAX; w * h];
         let mut best = vec![usize::MAX; w * h];
@@ -38,7 +44,7 @@ impl TourGrid {
                 continue;
             }
             let (c, r) = (i % reachable.width, i / reachable.width);
-            let b = (r / f) * w + c / f;
+            let b = (r / f + 1) * w + c / f + 1;
             passable[b] = true;
             let d = ((c % f) as isize - centre).unsigned_abs()
                 + ((r % f) as isize - centre).unsigned_abs();
@@ -47,18 +53,33 @@ impl TourGrid {
                 rep[b] = i as u32;
             }
         }
+        let wi = w as isize;
         Self {
             factor: f,
             width: w,
-            height: h,
             passable,
             rep,
             fine_width: reachable.width,
+            steps: [
+                (1, 10),
+                (-1, 10),
+                (wi, 10),
+                (-wi, 10),
+                (wi + 1, 14),
+                (wi - 1, 14),
+                (-wi + 1, 14),
+                (-wi - 1, 14),
+            ],
         }
     }
 
+    /// Blocks in the grid (with the border).
+    pub fn blocks(&self) -> usize {
+        self.passable.len()
+    }
+
     fn block_of(&self, cell: (usize, usize)) -> usize {
-        (cell.1 / self.factor) * self.width + cell.0 / self.factor
+        (cell.1 / self.factor + 1) * self.width + cell.0 / self.factor + 1
     }
 
     /// Shortest-path costs (10 per straight block step, 14 per diagonal) from `src`, and
@@ -69,7 +90,7 @@ impl TourGrid {
         want_parent: bool,
         stop_at: Option<usize>,
     ) -> (Vec<u32>, Vec<u32>) {
-        let n = self.width * self.height;
+        let n = self.passable.len();
         let mut dist = vec![UNREACHED; n];
         let mut parent = if want_parent {
             vec![UNREACHED; n]
@@ -82,7 +103,6 @@ impl TourGrid {
         buckets[0].push(src as u32);
         let mut cur = 0u32;
         let mut pending = 1usize;
-        let (w, h) = (self.width as isize, self.height as isize);
         while pending > 0 {
             let slot = (cur % 15) as usize;
             while let Some(b) = buckets[slot].pop() {
@@ -94,13 +114,9 @@ impl TourGrid {
                 if Some(b) == stop_at {
                     return (dist, parent);
                 }
-                let (c, r) = ((b % self.width) as isize, (b / self.width) as isize);
-                for (dc, dr, cost) in NEIGHBOURS {
-                    let (nc, nr) = (c + dc, r + dr);
-                    if nc < 0 || nr < 0 || nc >= w || nr >= h {
-                        continue;
-                    }
-                    let j = nr as usize * self.width + nc as usize;
+                for &(step, cost) in &self.steps {
+                    // The border is impassable, so a passable block's neighbours exist.
+                    let j = (b as isize + step) as usize;
                     if !self.passable[j] {
                         continue;
                     }
@@ -127,6 +143,9 @@ impl TourGrid {
         blocks
             .par_iter()
             .map(|&src| {
+                if !self.passable[src] {
+                    return vec![f64::INFINITY; blocks.len()];
+                }
                 let (dist, _) = self.dijkstra(src, false, None);
                 blocks
                     .iter()
@@ -144,16 +163,34 @@ impl TourGrid {
 
     /// Fine cells along a shortest path from `a` to `b` (both included).
     pub fn path(&self, a: (usize, usize), b: (usize, usize)) -> Vec<(usize, usize)> {
+        self.path_and_length(a, b, 1.0).0
+    }
+
+    /// [`TourGrid::path`] and its length in metres on a grid of `resolution`
+    /// (`f64::INFINITY` when `b` cannot be reached).
+    pub fn path_and_length(
+        &self,
+        a: (usize, usize),
+        b: (usize, usize),
+        resolution: f64,
+    ) -> (Vec<(usize, usize)>, f64) {
         let (sa, sb) = (self.block_of(a), self.block_of(b));
-        let (dist, parent) = self.dijkstra(sa, true, Some(sb));
+        let (dist, parent) = if self.passable[sa] {
+            self.dijkstra(sa, true, Some(sb))
+        } else {
+            (vec![UNREACHED; self.passable.len()], Vec::new())
+        };
         let mut blocks = Vec::new();
-        if dist[sb] != UNREACHED {
+        let length = if dist[sb] == UNREACHED {
+            f64::INFINITY
+        } else {
             let mut cur = sb;
             while cur != sa {
                 blocks.push(cur);
                 cur = parent[cur] as usize;
             }
-        }
+            dist[sb] as f64 * self.factor as f64 * resolution / 10.0
+        };
         blocks.reverse();
         let mut out = vec![a];
         // The end block is represented by b itself.
@@ -166,20 +203,9 @@ impl TourGrid {
         if b != a {
             out.push(b);
         }
-        out
+        (out, length)
     }
 }
-
-const NEIGHBOURS: [(isize, isize, u32); 8] = [
-    (1, 0, 10),
-    (-1, 0, 10),
-    (0, 1, 10),
-    (0, -1, 10),
-    (1, 1, 14),
-    (1, -1, 14),
-    (-1, 1, 14),
-    (-1, -1, 14),
-];
 
 /// An open tour from point 0 through all points: nearest neighbour, then 2-opt (segment
 /// reversals; the start stays first, the end is free). Returns the visiting order

@@ -2,15 +2,19 @@
 //! surface cells and floor samples, with the scanner's range, blind-cone, incidence and
 //! point-spacing limits.
 //!
-//! Rays are cast adaptively: a coarse fan first, then the gap between two neighbouring rays
-//! is split while the arc between them at the longer one's length exceeds one cell, so a
-//! station in a small room casts few rays and one looking down a corridor casts many.
-//! Each thread owns its scratch (a bit set over all targets, the seen list and the ray
-//! stack); a ray itself allocates nothing. Candidates run in parallel with rayon.
+//! Wall rays are cast adaptively: a coarse fan first, then the gap between two neighbouring
+//! rays is split while the arc between them at the longer one's length exceeds one cell, so
+//! a station in a small room casts few rays and one looking down a corridor casts many.
+//! A ray jumps through open space by the distance transform (a cell far from every wall
+//! can hold neither a blocker nor a wall target), so its cost grows with the walls it passes
+//! near, not with its length. Floor samples (only a few metres out) are tested one by one
+//! with a segment from the station, skipping the same way. Each thread owns its scratch (a
+//! bit set over all targets, the seen list and the ray stack); a ray itself allocates
+//! nothing. Candidates run in parallel with rayon.
 
 use rayon::prelude::*;
 
-use bimscan_maps::grid::morphology::Mask;
+use bimscan_maps::grid::morphology::{distance_transform, Mask};
 use bimscan_maps::grid::raycast::GridRay;
 
 use crate::params::ScannerParams;
@@ -237,15 +241,72 @@ struct Scratch {
     stack: Vec<(f64, f64, f64, f64)>,
 }
 
+/// [`SkipTable`] code of a cell that stops a ray.
+const STOP: u8 = u8::MAX;
+
+/// Per cell: [`STOP`] for a blocked cell, else how far (cells) a ray entering it may jump
+/// without passing a blocked cell or a wall target. Rays in open rooms then take a few
+/// jumps instead of hundreds of cell steps, and see exactly what a full walk would.
+struct SkipTable {
+    code: Vec<u8>,
+    width: usize,
+}
+
+impl SkipTable {
+    /// From `clearance`, the distance (cells, centre to centre) to the nearest blocked cell.
+    /// A cell entered at ray distance t is within √2/2 of the ray point, and every cell the
+    /// ray crosses up to t + s has its centre within s + √2 of this cell's centre, so its
+    /// clearance is above c − s − √2 (a distance function is 1-Lipschitz). Wall targets
+    /// touch a wall (clearance ≤ 1), so jumping s = c − 2.5 passes neither.
+    fn new(blocked: &Mask, clearance: &[f32]) -> Self {
+        Self {
+            width: blocked.width,
+            code: blocked
+                .data
+                .par_iter()
+                .zip(clearance.par_iter())
+                .map(|(&b, &c)| {
+                    if b {
+                        STOP
+                    } else {
+                        (c - 2.5).floor().clamp(0.0, (STOP - 1) as f32) as u8
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
 /// Casts from every `station` (cell) and lists what it sees. `blocked`: cells that stop a
-/// ray (walls, obstacles, unknown).
+/// ray (walls, obstacles, unknown); `clearance`: per cell, the Euclidean distance in cells
+/// to the nearest blocked cell ([`bimscan_maps::grid::morphology::distance_transform`] of
+/// `blocked`), used to skip open space.
+///
+/// Wall targets are found by a fan of rays (see the module comment); a floor sample counts
+/// when the segment from the station's centre to its centre crosses no blocked cell.
 pub fn cover(
     stations: &[(usize, usize)],
     blocked: &Mask,
+    clearance: &[f32],
     targets: &Targets,
     limits: &SightLimits,
 ) -> Coverage {
     let words = targets.len().div_ceil(64);
+    // The jump rule needs every wall target next to a blocked cell; a map update that freed
+    // a BIM wall breaks that, and then the clearance to the targets themselves is used.
+    let fresh;
+    let clearance = if (0..targets.n_wall).all(|id| clearance[targets.cell[id] as usize] <= 1.0) {
+        clearance
+    } else {
+        let mut stop = blocked.clone();
+        for &i in &targets.cell[..targets.n_wall] {
+            stop.data[i as usize] = true;
+        }
+        fresh = distance_transform(&stop);
+        &fresh[..]
+    };
+    let skip = SkipTable::new(blocked, clearance);
+    let floor = floor_offsets(limits);
     let lists: Vec<Vec<u32>> = stations
         .par_iter()
         .map_init(
@@ -255,7 +316,8 @@ pub fn cover(
                 stack: Vec::new(),
             },
             |s, &(c, r)| {
-                see_from(c, r, blocked, targets, limits, s);
+                see_walls(c, r, &skip, targets, limits, s);
+                see_floor(c, r, &skip, targets, &floor, s);
                 let mut out = std::mem::take(&mut s.list);
                 for &id in &out {
                     s.seen[id as usize / 64] = 0;
@@ -277,44 +339,100 @@ pub fn cover(
     Coverage { offsets, ids }
 }
 
-/// Fills `s.list` with the targets seen from the centre of cell (`c`, `r`).
-fn see_from(
+/// Cell offsets at which a floor sample can count, by [`SightLimits::floor_ok`].
+fn floor_offsets(limits: &SightLimits) -> Vec<(i32, i32)> {
+    let n = limits.floor_reach_cells().ceil() as i32 + 1;
+    let mut v = Vec::new();
+    for dr in -n..=n {
+        for dc in -n..=n {
+            if limits.floor_ok(f64::from(dc).hypot(f64::from(dr))) {
+                v.push((dc, dr));
+            }
+        }
+    }
+    v
+}
+
+/// Adds the floor samples seen from the centre of cell (`c`, `r`) to `s.list`.
+fn see_floor(
     c: usize,
     r: usize,
-    blocked: &Mask,
+    skip: &SkipTable,
+    targets: &Targets,
+    offsets: &[(i32, i32)],
+    s: &mut Scratch,
+) {
+    let w = skip.width;
+    let h = skip.code.len() / w;
+    let origin = [c as f64 + 0.5, r as f64 + 0.5];
+    for &(dc, dr) in offsets {
+        let (tc, tr) = (c as i64 + i64::from(dc), r as i64 + i64::from(dr));
+        if tc < 0 || tr < 0 || tc >= w as i64 || tr >= h as i64 {
+            continue;
+        }
+        let id = targets.id_of_cell[tr as usize * w + tc as usize];
+        if id == NO_TARGET || targets.is_wall(id) {
+            continue;
+        }
+        let mut ray = GridRay::new(w, h, origin, [tc as f64 + 0.5, tr as f64 + 0.5]);
+        let mut clear = true;
+        while let Some(cell) = ray.next() {
+            let code = skip.code[cell.row * w + cell.col];
+            if code == STOP {
+                clear = false;
+                break;
+            }
+            if code > 0 {
+                ray.skip_to(cell.entry + f64::from(code));
+            }
+        }
+        if clear {
+            s.list.push(id);
+        }
+    }
+}
+
+/// Adds the wall targets seen from the centre of cell (`c`, `r`) to `s.list`.
+fn see_walls(
+    c: usize,
+    r: usize,
+    skip: &SkipTable,
     targets: &Targets,
     limits: &SightLimits,
     s: &mut Scratch,
 ) {
-    let (w, h) = (blocked.width, blocked.height);
+    let w = skip.width;
+    let h = skip.code.len() / w;
     let origin = [c as f64 + 0.5, r as f64 + 0.5];
-    let reach = limits.reach_cells.max(limits.floor_reach_cells()) + 1.0;
+    let reach = limits.reach_cells + 1.0;
     // One ray: walk to the first blocking cell or the reach; returns the length walked.
     let cast = |angle: f64, s: &mut Scratch| -> f64 {
-        let mut len = reach;
-        for cell in GridRay::polar(w, h, origin, angle, reach) {
+        let mut ray = GridRay::polar(w, h, origin, angle, reach);
+        while let Some(cell) = ray.next() {
             let i = cell.row * w + cell.col;
-            if blocked.data[i] {
-                len = cell.entry;
-                break;
+            let code = skip.code[i];
+            if code == STOP {
+                return cell.entry;
+            }
+            if code > 0 {
+                ray.skip_to(cell.entry + f64::from(code));
+                continue;
             }
             let id = targets.id_of_cell[i];
-            if id == NO_TARGET || s.seen[id as usize / 64] & (1 << (id % 64)) != 0 {
+            if id == NO_TARGET
+                || !targets.is_wall(id)
+                || s.seen[id as usize / 64] & (1 << (id % 64)) != 0
+            {
                 continue;
             }
             let dx = cell.col as f64 - c as f64;
             let dy = cell.row as f64 - r as f64;
-            let ok = if targets.is_wall(id) {
-                limits.wall_ok(dx, dy, targets.normal[id as usize])
-            } else {
-                limits.floor_ok((dx * dx + dy * dy).sqrt())
-            };
-            if ok {
+            if limits.wall_ok(dx, dy, targets.normal[id as usize]) {
                 s.seen[id as usize / 64] |= 1 << (id % 64);
                 s.list.push(id);
             }
         }
-        len
+        reach
     };
     const FAN: usize = 64;
     let tau = std::f64::consts::TAU;
@@ -378,7 +496,13 @@ mod tests {
         let t = targets(&area, &walls, &vec![1; area.data.len()], 5, 0.0625);
         assert_eq!(t.n_wall, 4 * 60 - 4);
         let limits = SightLimits::new(&permissive(), 1.3, 0.05);
-        let cov = cover(&[(30, 30)], &walls, &t, &limits);
+        let cov = cover(
+            &[(30, 30)],
+            &walls,
+            &distance_transform(&walls),
+            &t,
+            &limits,
+        );
         let walls_seen = cov.of(0).iter().filter(|&&id| t.is_wall(id)).count();
         assert_eq!(walls_seen, t.n_wall);
     }
@@ -389,7 +513,7 @@ mod tests {
         let t = targets(&area, &walls, &vec![1; area.data.len()], 5, 0.0625);
         let limits = SightLimits::new(&permissive(), 1.3, 0.05);
         // From near the left wall the pillar hides part of the right wall.
-        let cov = cover(&[(5, 31)], &walls, &t, &limits);
+        let cov = cover(&[(5, 31)], &walls, &distance_transform(&walls), &t, &limits);
         let right_wall: Vec<u32> = (1..61).map(|r| t.id_of_cell[r * 62 + 60]).collect();
         let seen = right_wall
             .iter()
@@ -425,7 +549,7 @@ mod tests {
             1.3,
             0.05,
         );
-        let cov2 = cover(&[(5, 31)], &walls, &t, &strict);
+        let cov2 = cover(&[(5, 31)], &walls, &distance_transform(&walls), &t, &strict);
         assert!(cov2.of(0).len() < cov.of(0).len());
     }
 
