@@ -262,7 +262,7 @@ pub fn segment_rooms(grid: &OccupancyGrid, params: &RoomParams) -> RoomMap {
                 None => pairs.push((pair_of[i], 1)),
             }
         }
-        pairs.sort_by(|a, b| b.1.cmp(&a.1));
+        pairs.sort_by_key(|p| std::cmp::Reverse(p.1));
         let (center, width_m) = principal_extent(cells, w, g.resolution, g.origin);
         doors.push(Door {
             center,

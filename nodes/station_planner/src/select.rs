@@ -127,6 +127,32 @@ impl Ctx<'_> {
         o
     }
 
+    /// `list` reordered so that as many stations as possible register with an earlier one:
+    /// the first `n_fixed` stay first, then breadth first over the registration links
+    /// (ties in the given order); a station no placed one links to starts a new group.
+    fn registration_order(&self, list: &[usize], n_fixed: usize) -> Vec<usize> {
+        let n = list.len();
+        if n < 2 {
+            return list.to_vec();
+        }
+        let links = self.links(&self.owners_of(list), n);
+        let mut placed = vec![false; n];
+        let mut order: Vec<usize> = Vec::with_capacity(n);
+        for i in 0..n_fixed.clamp(1, n) {
+            placed[i] = true;
+            order.push(i);
+        }
+        while order.len() < n {
+            let next = (0..n)
+                .find(|&j| !placed[j] && order.iter().any(|&i| links[i][j]))
+                .or_else(|| (0..n).find(|&j| !placed[j]))
+                .unwrap_or(0);
+            placed[next] = true;
+            order.push(next);
+        }
+        order.into_iter().map(|i| list[i]).collect()
+    }
+
     /// Positions in `list` (after the first) with no registration partner before them.
     fn unregistered_in_order(&self, list: &[usize]) -> Vec<usize> {
         let owners = self.owners_of(list);
@@ -275,8 +301,8 @@ impl State {
 /// Chooses stations. `cand_room[k]`: room of candidate `k`; `room_order`: rooms in the
 /// order to plan them (from the start room outwards); `fixed`: candidates already scanned.
 ///
-/// Two orders of work are run and the one with fewer unregistered, then fewer stations is
-/// kept: the paper's (each room to its target with its own candidates, then the global
+/// Two orders of work, each with the floor weight and without, are run and the one with
+/// fewer unregistered, then fewer stations is kept: the paper's (each room to its target with its own candidates, then the global
 /// verification) and the global greedy first (verification from nothing, then a station
 /// for every room still without one). The first follows how surveyors work; the second
 /// wins where one position covers the walls of two rooms.
@@ -288,14 +314,32 @@ pub fn select(
     fixed: &[usize],
     p: SelectParams,
 ) -> Selection {
-    let rooms_first = select_with(cov, targets, cand_room, room_order, fixed, p, true);
-    let global_first = select_with(cov, targets, cand_room, room_order, fixed, p, false);
-    let key = |s: &Selection| (s.unregistered.len(), s.stations.len());
-    if key(&global_first) < key(&rooms_first) {
-        global_first
-    } else {
-        rooms_first
+    // Each order of work with the floor weight given and without it (the floor is only a
+    // tie-breaker, and it can pull the greedy away from the fewest stations); ties go to
+    // the earlier run (the paper's order, the floor weight given).
+    let mut runs = Vec::new();
+    for floor_weight in [p.floor_weight, 0.0] {
+        let q = SelectParams { floor_weight, ..p };
+        for rooms_first in [true, false] {
+            runs.push(select_with(
+                cov,
+                targets,
+                cand_room,
+                room_order,
+                fixed,
+                q,
+                rooms_first,
+            ));
+        }
+        if p.floor_weight == 0.0 {
+            break;
+        }
     }
+    let key = |s: &Selection| (s.unregistered.len(), s.stations.len());
+    let best = (0..runs.len())
+        .min_by_key(|&i| (key(&runs[i]), i))
+        .unwrap_or(0);
+    runs.swap_remove(best)
 }
 
 /// [`select`] with the per-room stage first (`rooms_first`) or last.
@@ -327,6 +371,29 @@ fn select_with(
     };
     for &k in fixed {
         st.take(&ctx, k);
+    }
+    // A wall cell that only one candidate sees forces that candidate into every complete
+    // plan: taking those first tells the greedy what they already cover.
+    let mut only_seer = vec![NONE; targets.n_wall];
+    for k in 0..cov.len() {
+        for &id in cov.of(k) {
+            if targets.is_wall(id) {
+                let o = &mut only_seer[id as usize];
+                *o = if *o == NONE { k as u32 } else { NONE - 1 };
+            }
+        }
+    }
+    let mut forced: Vec<usize> = only_seer
+        .iter()
+        .filter(|&&o| o < NONE - 1)
+        .map(|&o| o as usize)
+        .collect();
+    forced.sort_unstable();
+    forced.dedup();
+    for k in forced {
+        if !st.chosen.contains(&k) {
+            st.take(&ctx, k);
+        }
     }
     let wt = |id: u32| {
         if targets.is_wall(id) {
@@ -484,6 +551,7 @@ fn select_with(
     let mut swaps = 0;
     let is_fixed = |k: usize| fixed.contains(&k);
     let mut a = 0;
+    kept = ctx.registration_order(&kept, n_fixed);
     let mut lonely = ctx.unregistered_in_order(&kept).len();
     while a < kept.len() {
         let mut done_a = true;
@@ -553,6 +621,7 @@ fn select_with(
                 let mut trial: Vec<usize> = kept.clone();
                 trial[a] = c;
                 trial.remove(b);
+                let trial = ctx.registration_order(&trial, n_fixed);
                 let now = ctx.unregistered_in_order(&trial).len();
                 if now > lonely {
                     continue;
@@ -608,6 +677,7 @@ fn select_with(
                 i += 1;
             }
         }
+        kept = ctx.registration_order(&kept, n_fixed);
         unregistered = ctx.unregistered_in_order(&kept);
     }
     Selection {

@@ -108,6 +108,38 @@ fn check(name: &str, map: &OccupancyGrid) -> Option<String> {
     )
     .expect("plan");
     let greedy = p.stations.len();
+    if std::env::var("OPT_DEBUG").is_ok() {
+        for (fw, rt) in [
+            (0.0, 0.98),
+            (0.05, 0.9),
+            (0.05, 1.0),
+            (0.0, 0.8),
+            (0.2, 0.98),
+        ] {
+            let q = plan(
+                &PlanRequest {
+                    map,
+                    updated: None,
+                    start: None,
+                    door_widths_m: &[],
+                    scanned: &[],
+                },
+                &PlannerParams {
+                    floor_weight: fw,
+                    room_coverage_target: rt,
+                    ..PlannerParams::default()
+                },
+            )
+            .expect("plan");
+            eprintln!(
+                "{name} fw {fw} rt {rt}: {} (removed {} bridges {} unreg {})",
+                q.stations.len(),
+                q.stats.removed,
+                q.stats.bridges,
+                q.stats.unregistered.len()
+            );
+        }
+    }
     let params = PlannerParams::default();
     let cover_only = optimum(&p, &params, false);
     // One station needs no partner.
