@@ -1,8 +1,9 @@
 //! The wall_extractor node: service `~/inspect_walls` (bimscan_msgs/InspectWalls) runs the
 //! inspection library on a cloud file against a design IFC, publishes `/walls/inspection`
 //! (WallInspectionArray, latched) and `~/markers` (MarkerArray: walls coloured by flatness,
-//! wireframe lines). Parameters: `output_dir` (each request's files go into a fresh
-//! directory below it).
+//! wireframe lines), both in the cloud's frame (CloudRef.frame_id; `map` for a bare path,
+//! `scan` for a bare path with a transform). Parameters: `output_dir` (each request's files go
+//! into a fresh directory below it).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -110,10 +111,15 @@ fn main() -> anyhow::Result<()> {
                         tracing::warn!("inspect_walls: {w}");
                     }
                     let ins = &out.inspection;
-                    let frame = if req.cloud.frame_id.is_empty() {
-                        "map".to_string()
-                    } else {
-                        req.cloud.frame_id.clone()
+                    // Results are in the cloud's frame: the CloudRef names it; a bare path
+                    // is in the map frame unless a transform says otherwise.
+                    let frame = match (
+                        req.cloud.frame_id.is_empty(),
+                        transform == Isometry3::identity(),
+                    ) {
+                        (false, _) => req.cloud.frame_id.clone(),
+                        (true, true) => "map".to_string(),
+                        (true, false) => "scan".to_string(),
                     };
                     let stamp = n2.now_stamp();
                     if let Err(e) = inspection_pub.publish(inspection_msg(ins, &frame, stamp)) {
