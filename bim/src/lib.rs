@@ -5,6 +5,9 @@
 //! with their vertical face planes. ifc-lite does parsing and meshing; none of its types
 //! leak out of this crate. [`export::BimJson`] is the `bim.json` layout other nodes read.
 
+// `!(x > eps)` is how this crate rejects NaN together with small values: deliberate.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod asbuilt;
 pub mod doors;
 pub mod error;

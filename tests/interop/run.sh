@@ -37,7 +37,9 @@ check() {
   fi
 }
 # Background processes are started in THIS shell so `wait` reaps them; every one is bounded.
-bg() { timeout 120 "$@" & }
+# --foreground: GNU timeout otherwise signals the child AND its process group, so one
+# kill -INT reaches the node twice and the runtime takes the second as "exit now" (130).
+bg() { timeout --foreground 120 "$@" & }
 
 # --- bimscan <-> bimscan, separate processes -------------------------------------------------
 t_rust_pair() {  # topics (latched late joiner), TF, service, action; $1 = service mapping

@@ -8,9 +8,11 @@
 //! - [`laser`]: the UST-10LX model.
 //! - [`scenario`]: one YAML file with map, hidden obstacles, people, start, route and parameters.
 //! - [`record`]: ticks as ROS messages, and a whole drive written to MCAP.
+//! - [`drive_cli`]: the `sim_record` / `bimscan drive` command line.
 //!
 //! Deterministic: the same seed, world and goals give the same ticks.
 
+pub mod drive_cli;
 pub mod laser;
 pub mod plan;
 pub mod record;
@@ -48,7 +50,20 @@ pub fn drive_route(
     goals: &[Pose2],
     timeout_s: f64,
 ) -> Result<Vec<Tick>, SimError> {
+    drive_route_with(sim, goals, timeout_s, false).map(|(ticks, _)| ticks)
+}
+
+/// Like [`drive_route`]; with `skip_failed`, a goal the robot cannot reach (wedged against
+/// something the BIM map does not show, or out of time) is given up and the drive goes on to
+/// the next one, as an operator would. Returns the ticks and the indices of skipped goals.
+pub fn drive_route_with(
+    sim: &mut Simulator,
+    goals: &[Pose2],
+    timeout_s: f64,
+    skip_failed: bool,
+) -> Result<(Vec<Tick>, Vec<usize>), SimError> {
     let mut ticks = Vec::new();
+    let mut skipped = Vec::new();
     for (k, g) in goals.iter().enumerate() {
         sim.set_goal(*g)?;
         let t0 = sim.time();
@@ -57,20 +72,25 @@ pub fn drive_route(
             let reached = tick.nav == NavState::Reached;
             let failed = tick.nav == NavState::Failed;
             ticks.push(tick);
-            if failed {
-                return Err(SimError::Plan(format!(
-                    "goal {k} {g:?} aborted: the footprint is wedged"
-                )));
+            let problem = if failed {
+                Some(format!("goal {k} {g:?} aborted: the footprint is wedged"))
+            } else if sim.time() - t0 > timeout_s {
+                Some(format!("goal {k} {g:?} not reached within {timeout_s} s"))
+            } else {
+                None
+            };
+            if let Some(p) = problem {
+                if !skip_failed {
+                    return Err(SimError::Plan(p));
+                }
+                tracing::warn!("{p}; skipping it");
+                skipped.push(k);
+                break;
             }
             if reached {
                 break;
             }
-            if sim.time() - t0 > timeout_s {
-                return Err(SimError::Plan(format!(
-                    "goal {k} {g:?} not reached within {timeout_s} s"
-                )));
-            }
         }
     }
-    Ok(ticks)
+    Ok((ticks, skipped))
 }

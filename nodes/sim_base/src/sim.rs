@@ -520,7 +520,10 @@ impl Simulator {
             let ahead = point_along(&self.path, [self.pose.x, self.pose.y], 0.8);
             let heading = (ahead[1] - self.pose.y).atan2(ahead[0] - self.pose.x);
             let heading_err = wrap(heading - self.pose.yaw).abs();
-            speed *= (1.0 - heading_err / std::f64::consts::FRAC_PI_3).clamp(0.0, 1.0);
+            // Never to zero: the Ridgeback is holonomic, and a base that only moves once
+            // aligned stays wedged wherever the turn itself does not fit (a door off a
+            // corridor with the door beside it).
+            speed *= (1.0 - heading_err / std::f64::consts::FRAC_PI_3).clamp(0.25, 1.0);
             if remaining < p.goal_tolerance {
                 yaw_des = Some(goal.yaw);
                 if wrap(goal.yaw - self.pose.yaw).abs() < p.yaw_tolerance

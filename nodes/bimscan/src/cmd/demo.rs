@@ -2,8 +2,12 @@
 //!
 //! Each step is the same `bimscan` subcommand a user would run (started as a child process,
 //! so what the demo shows is exactly what the command line does):
-//! site IFC → `map` → `plan` → `scan` (FARO workflow on the simulated S70 over the
-//! as-built building with obstacles the BIM does not know) → `merge` → `walls` and `pipes`. A `summary.json` and `index.html` tie the outputs together.
+//! site IFC → `map` → `plan` → lidar drive of the tour (`drive`: the simulated
+//! Ridgeback and its UST-10LX in the world with obstacles the BIM does not know, with
+//! injected localization faults) → `obstacles` (wall-hit-ratio gate, obstacle layer) →
+//! `plan --updated` (re-plan around the obstacles) → `scan` (FARO workflow on the simulated
+//! S70 over the as-built building) → `merge` → `walls` and `pipes`. A `summary.json` and
+//! `index.html` tie the outputs together.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,6 +20,9 @@ use bimscan_bim::floorplan::{write_floorplan, FloorPlan, Variant};
 const DEFAULT_SITE: &str = include_str!("../../../../bim/models/demo_site.yaml");
 /// Obstacles on the default site that the BIM does not know (pallets, a bin).
 const DEFAULT_WORLD: &str = include_str!("../../../../launch_configs/demo/hidden_obstacles.yaml");
+
+/// Where the robot starts on the default site (the corridor's west end).
+const START: [f64; 2] = [1.0, 5.0];
 
 /// Arguments of `bimscan demo`.
 #[derive(Debug, clap::Args)]
@@ -39,6 +46,7 @@ struct Step {
     seconds: f64,
 }
 
+/// Runs `bimscan <name> args` as a child process, as a user would type it.
 fn run_step(
     steps: &mut Vec<Step>,
     name: &'static str,
@@ -47,17 +55,56 @@ fn run_step(
     let exe = std::env::current_exe().context("locating the bimscan executable")?;
     let started = Instant::now();
     println!("\n== demo: bimscan {name}");
-    let status = Command::new(exe)
-        .arg(name)
+    let status = Command::new(&exe)
+        .arg(name.split_whitespace().next().unwrap_or(name))
         .args(args.iter().map(|a| a.as_ref()))
         .status()
-        .with_context(|| format!("starting bimscan {name}"))?;
-    anyhow::ensure!(status.success(), "bimscan {name} failed ({status})");
+        .with_context(|| format!("starting {name}"))?;
+    anyhow::ensure!(status.success(), "{name} failed ({status})");
     steps.push(Step {
         name,
         seconds: started.elapsed().as_secs_f64(),
     });
     Ok(())
+}
+
+/// The sim_base scenario of the lidar drive: the BIM map, the hidden world, the planned
+/// tour as the route, and two localization faults the gate must catch.
+fn drive_scenario(
+    map_yaml: &Path,
+    world_yaml: &str,
+    stations_json: &Path,
+    start: [f64; 2],
+) -> anyhow::Result<String> {
+    let world: serde_yaml::Value =
+        serde_yaml::from_str(world_yaml).context("the hidden-obstacle world is not YAML")?;
+    let route: Vec<[f64; 3]> = super::scan::read_stations(stations_json)?
+        .iter()
+        .map(|s| [s.x, s.y, s.yaw])
+        .chain(std::iter::once([start[0], start[1], 0.0]))
+        .collect();
+    let map = std::fs::canonicalize(map_yaml)
+        .with_context(|| format!("locating {}", map_yaml.display()))?;
+    // serde_yaml values all the way: the world's shapes are YAML-tagged (`!box`), which a
+    // detour through JSON would turn into `"!box":` keys.
+    let rest: serde_yaml::Value = serde_yaml::to_value(serde_json::json!({
+        "start": [start[0], start[1], 0.0],
+        "route": route,
+        "sim": {
+            "seed": 1,
+            "faults": [
+                {"start_s": 8.0, "duration_s": 2.0, "dx_m": 0.15},
+                {"start_s": 20.0, "duration_s": 2.0, "dyaw_deg": 4.0},
+            ],
+        },
+    }))?;
+    let mut scenario = serde_yaml::Mapping::new();
+    scenario.insert("map".into(), map.to_string_lossy().into_owned().into());
+    scenario.insert("world".into(), world);
+    if let serde_yaml::Value::Mapping(m) = rest {
+        scenario.extend(m);
+    }
+    Ok(serde_yaml::to_string(&scenario)?)
 }
 
 /// The single storey folder `bimscan map` wrote.
@@ -113,15 +160,54 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let storey = storey_dir(&map_dir)?;
     let (map_yaml, bim_json) = (storey.join("map.yaml"), storey.join("bim.json"));
     let plan_dir = out.join("plan");
+    let start_arg = format!("{},{}", START[0], START[1]);
     run_step(
         &mut steps,
         "plan",
         &[
-            &map_yaml, &"--bim", &bim_json, &"--start", &"1.0,5.0", &"-o", &plan_dir,
+            &map_yaml, &"--bim", &bim_json, &"--start", &start_arg, &"-o", &plan_dir,
         ],
     )?;
 
-    let stations_json = plan_dir.join("stations.json");
+    let first_plan = plan_dir.join("stations.json");
+
+    // Drive the tour once with nothing but the BIM known; the lidar finds what stands in the
+    // way, the gate keeps only well-localized scans, and the stations are planned again.
+    let scenario = out.join("drive_scenario.yaml");
+    std::fs::write(
+        &scenario,
+        drive_scenario(&map_yaml, DEFAULT_WORLD, &first_plan, START)?,
+    )?;
+    let drive = out.join("drive.mcap");
+    run_step(
+        &mut steps,
+        "drive",
+        &[&scenario, &"--skip-failed", &"-o", &drive],
+    )?;
+    let obstacles = out.join("obstacles");
+    run_step(
+        &mut steps,
+        "obstacles",
+        &[&"--map", &map_yaml, &"--bag", &drive, &"-o", &obstacles],
+    )?;
+    let replan_dir = out.join("replan");
+    let updated = obstacles.join("map_updated.yaml");
+    run_step(
+        &mut steps,
+        "plan --updated",
+        &[
+            &map_yaml,
+            &"--bim",
+            &bim_json,
+            &"--start",
+            &start_arg,
+            &"--updated",
+            &updated,
+            &"-o",
+            &replan_dir,
+        ],
+    )?;
+    let stations_json = replan_dir.join("stations.json");
 
     let scans = out.join("scans");
     let resolution = args.resolution.to_string();
@@ -162,6 +248,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "output": out.to_string_lossy(),
         "seconds": started.elapsed().as_secs_f64(),
         "steps": steps.iter().map(|s| serde_json::json!({"step": s.name, "seconds": s.seconds})).collect::<Vec<_>>(),
+        "stations_first_plan": super::scan::read_stations(&first_plan)?.len(),
         "stations": super::scan::read_stations(&stations_json)?.len(),
     });
     std::fs::write(

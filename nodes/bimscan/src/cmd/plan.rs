@@ -1,5 +1,7 @@
-//! `bimscan plan MAP.yaml [--bim bim.json] [--start x,y] [--params planner.yaml] -o DIR`:
-//! rooms and scan stations for a Nav2 map; writes `stations.json`, `rooms.png`, `plan.png`.
+//! `bimscan plan MAP.yaml [--bim bim.json] [--start x,y] [--params planner.yaml]
+//! [--updated map_updated.yaml] -o DIR`: rooms and scan stations for a Nav2 map; writes
+//! `stations.json`, `rooms.png`, `plan.png`. `--updated` re-plans around the obstacles that
+//! `bimscan obstacles` (or the obstacle_mapper node) added to the same grid.
 
 use std::path::PathBuf;
 
@@ -24,6 +26,10 @@ pub struct Args {
     /// Planner parameters (YAML; plain keys or a ROS 2 parameter file).
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// The BIM map plus lidar obstacles on the same grid (`map_updated.yaml`): obstacles block
+    /// sight, footprints and paths but are not surfaces to scan.
+    #[arg(long)]
+    pub updated: Option<PathBuf>,
     /// Output folder.
     #[arg(short = 'o', long = "out")]
     pub out: PathBuf,
@@ -55,6 +61,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let grid =
         read_map(&args.map).with_context(|| format!("reading map {}", args.map.display()))?;
+    let updated = match &args.updated {
+        Some(p) => {
+            let u = read_map(p).with_context(|| format!("reading updated map {}", p.display()))?;
+            anyhow::ensure!(
+                u.geometry == grid.geometry,
+                "{} is not on the grid of {} ({:?} vs {:?})",
+                p.display(),
+                args.map.display(),
+                u.geometry,
+                grid.geometry
+            );
+            Some(u)
+        }
+        None => None,
+    };
     let doors = match &args.bim {
         Some(p) => bim::door_widths(p)?,
         None => Vec::new(),
@@ -63,7 +84,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let plan = plan(
         &PlanRequest {
             map: &grid,
-            updated: None,
+            updated: updated.as_ref(),
             start: args.start,
             door_widths_m: &doors,
             scanned: &[],
