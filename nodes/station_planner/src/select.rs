@@ -8,6 +8,8 @@
 //! use lazy evaluation: a heap of stale upper bounds, re-scored when popped.
 
 use std::cmp::Reverse;
+
+use rayon::prelude::*;
 use std::collections::BinaryHeap;
 
 use crate::visibility::{Coverage, Targets};
@@ -138,8 +140,8 @@ impl Ctx<'_> {
         let links = self.links(&self.owners_of(list), n);
         let mut placed = vec![false; n];
         let mut order: Vec<usize> = Vec::with_capacity(n);
-        for i in 0..n_fixed.clamp(1, n) {
-            placed[i] = true;
+        for (i, p) in placed.iter_mut().enumerate().take(n_fixed.clamp(1, n)) {
+            *p = true;
             order.push(i);
         }
         while order.len() < n {
@@ -159,6 +161,33 @@ impl Ctx<'_> {
         (1..list.len())
             .filter(|&i| !self.registers_with_first(list[i], i, &owners))
             .collect()
+    }
+
+    /// Do two stations sharing `walls` wall cells and `floor` floor samples register? The
+    /// same rule as [`Ctx::registers_with_first`], which needs one shared target at least.
+    fn linked(&self, walls: usize, floor: usize) -> bool {
+        (walls > 0 && walls >= self.p.min_overlap_wall)
+            || (floor > 0 && floor >= self.p.min_overlap_floor)
+    }
+
+    /// Per station of `owners` (positions `0..n`): does candidate `k` share the registration
+    /// overlap with it?
+    fn links_of(&self, k: usize, owners: &Owners, n: usize) -> Vec<bool> {
+        let (mut walls, mut floor) = (vec![0usize; n], vec![0usize; n]);
+        for &id in self.cov.of(k) {
+            let wall = self.targets.is_wall(id);
+            let mut e = owners.head[id as usize];
+            while e != NONE {
+                let s = owners.station[e as usize] as usize;
+                e = owners.next[e as usize];
+                if wall {
+                    walls[s] += 1;
+                } else {
+                    floor[s] += 1;
+                }
+            }
+        }
+        (0..n).map(|s| self.linked(walls[s], floor[s])).collect()
     }
 
     /// `links[a][b]`: stations `a` and `b` (positions in `owners`) share the registration
@@ -189,11 +218,7 @@ impl Ctx<'_> {
         (0..n)
             .map(|a| {
                 (0..n)
-                    .map(|b| {
-                        a != b
-                            && (walls[a][b] >= self.p.min_overlap_wall
-                                || floor[a][b] >= self.p.min_overlap_floor)
-                    })
+                    .map(|b| a != b && self.linked(walls[a][b], floor[a][b]))
                     .collect()
             })
             .collect()
@@ -317,24 +342,17 @@ pub fn select(
     // Each order of work with the floor weight given and without it (the floor is only a
     // tie-breaker, and it can pull the greedy away from the fewest stations); ties go to
     // the earlier run (the paper's order, the floor weight given).
-    let mut runs = Vec::new();
-    for floor_weight in [p.floor_weight, 0.0] {
-        let q = SelectParams { floor_weight, ..p };
-        for rooms_first in [true, false] {
-            runs.push(select_with(
-                cov,
-                targets,
-                cand_room,
-                room_order,
-                fixed,
-                q,
-                rooms_first,
-            ));
-        }
-        if p.floor_weight == 0.0 {
-            break;
-        }
+    let mut variants: Vec<(f64, bool)> = vec![(p.floor_weight, true), (p.floor_weight, false)];
+    if p.floor_weight != 0.0 {
+        variants.extend([(0.0, true), (0.0, false)]);
     }
+    let mut runs: Vec<Selection> = variants
+        .par_iter()
+        .map(|&(floor_weight, rooms_first)| {
+            let q = SelectParams { floor_weight, ..p };
+            select_with(cov, targets, cand_room, room_order, fixed, q, rooms_first)
+        })
+        .collect();
     let key = |s: &Selection| (s.unregistered.len(), s.stations.len());
     let best = (0..runs.len())
         .min_by_key(|&i| (key(&runs[i]), i))
@@ -551,14 +569,16 @@ fn select_with(
     let mut swaps = 0;
     let is_fixed = |k: usize| fixed.contains(&k);
     let mut a = 0;
+    // Owners and links by position in `kept`, rebuilt only when a swap changes it.
     kept = ctx.registration_order(&kept, n_fixed);
-    let mut lonely = ctx.unregistered_in_order(&kept).len();
+    let mut owners = ctx.owners_of(&kept);
+    let mut links = ctx.links(&owners, kept.len());
+    let mut lonely = lonely_after_order(&links, None, n_fixed);
     while a < kept.len() {
         let mut done_a = true;
         if !is_fixed(kept[a]) {
             // Partners: stations sharing a wall cell with `a`.
             let mut partners: Vec<usize> = Vec::new();
-            let owners = ctx.owners_of(&kept);
             for &id in cov.of(kept[a]) {
                 if !targets.is_wall(id) {
                     continue;
@@ -618,11 +638,9 @@ fn select_with(
                 let Some(c) = best else {
                     continue;
                 };
-                let mut trial: Vec<usize> = kept.clone();
-                trial[a] = c;
-                trial.remove(b);
-                let trial = ctx.registration_order(&trial, n_fixed);
-                let now = ctx.unregistered_in_order(&trial).len();
+                // Registration groups with c in a's place and b gone.
+                let c_links = ctx.links_of(c, &owners, kept.len());
+                let now = lonely_after_order(&links, Some((a, b, &c_links)), n_fixed);
                 if now > lonely {
                     continue;
                 }
@@ -633,7 +651,11 @@ fn select_with(
                 for &id in cov.of(c) {
                     seen_by[id as usize] += 1;
                 }
-                kept = trial;
+                kept[a] = c;
+                kept.remove(b);
+                kept = ctx.registration_order(&kept, n_fixed);
+                owners = ctx.owners_of(&kept);
+                links = ctx.links(&owners, kept.len());
                 swaps += 1;
                 done_a = false;
                 break;
@@ -740,6 +762,62 @@ impl SeenBy {
     }
 }
 
+/// How many stations [`Ctx::unregistered_in_order`] finds after
+/// [`Ctx::registration_order`], from the registration graph `links` alone; with `swap` =
+/// (a, b, row), as if station `a` had the links `row` and station `b` were gone (neither may
+/// be one of the first `n_fixed`). The order places the fixed stations (at least the first)
+/// and then exhausts their connected groups before it starts another, so the count is the
+/// fixed stations without an earlier fixed partner plus the groups holding no fixed one.
+fn lonely_after_order(
+    links: &[Vec<bool>],
+    swap: Option<(usize, usize, &[bool])>,
+    n_fixed: usize,
+) -> usize {
+    let n = links.len();
+    let gone = swap.map(|s| s.1);
+    let link = |i: usize, j: usize| match swap {
+        Some((a, _, row)) if i == a => row[j],
+        Some((a, _, row)) if j == a => row[i],
+        _ => links[i][j],
+    };
+    let live: Vec<usize> = (0..n).filter(|&i| Some(i) != gone).collect();
+    if live.len() < 2 {
+        return 0;
+    }
+    // With no fixed station the first live one is placed first.
+    let anchors = n_fixed.clamp(1, live.len());
+    let fixed_alone = (1..anchors)
+        .filter(|&i| !(0..i).any(|j| link(live[i], live[j])))
+        .count();
+    let mut seen = vec![false; n];
+    let mut stack = Vec::new();
+    let mut flood = |s: usize, seen: &mut Vec<bool>| {
+        seen[s] = true;
+        stack.push(s);
+        while let Some(i) = stack.pop() {
+            for &j in &live {
+                if !seen[j] && i != j && link(i, j) {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+    };
+    for &s in &live[..anchors] {
+        if !seen[s] {
+            flood(s, &mut seen);
+        }
+    }
+    let mut groups = 0;
+    for &s in &live[anchors..] {
+        if !seen[s] {
+            groups += 1;
+            flood(s, &mut seen);
+        }
+    }
+    fixed_alone + groups
+}
+
 /// Live stations (in order) without a live registration partner before them.
 fn count_unregistered(links: &[Vec<bool>], alive: &[bool]) -> usize {
     let live: Vec<usize> = (0..alive.len()).filter(|&i| alive[i]).collect();
@@ -791,6 +869,74 @@ mod tests {
         // Greedy: 2 (5 cells), then 1 (cell 5); nothing is redundant afterwards.
         assert_eq!(s.stations, vec![2, 1]);
         assert!(s.unregistered.is_empty());
+    }
+
+    #[test]
+    fn swap_count_from_links_matches_reordering_the_trial() {
+        // Random instances: the count the two-for-one pass uses must equal what
+        // re-ordering the trial list and counting its unregistered stations gives.
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = |m: u64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed % m
+        };
+        for _ in 0..200 {
+            let n_targets = 30;
+            let n_cands = 9;
+            let mut offsets = vec![0];
+            let mut ids = Vec::new();
+            for _ in 0..n_cands {
+                let mut l: Vec<u32> = (0..n_targets).filter(|_| rnd(3) == 0).collect();
+                l.dedup();
+                ids.extend_from_slice(&l);
+                offsets.push(ids.len());
+            }
+            let cov = Coverage { offsets, ids };
+            let t = Targets {
+                cell: (0..n_targets).collect(),
+                normal: vec![[0.0, 0.0]; n_targets as usize],
+                room: vec![1; n_targets as usize],
+                n_wall: 20,
+                id_of_cell: vec![],
+                floor_sample_area_m2: 0.0,
+            };
+            let ctx = Ctx {
+                cov: &cov,
+                targets: &t,
+                p: SelectParams {
+                    room_target: 1.0,
+                    floor_weight: 0.0,
+                    min_overlap_wall: 1 + rnd(3) as usize,
+                    min_overlap_floor: 2 + rnd(2) as usize,
+                },
+                floor_w: 0,
+            };
+            let n_kept = 3 + rnd(4) as usize;
+            let n_fixed = rnd(3) as usize;
+            let kept = ctx.registration_order(&(0..n_kept).collect::<Vec<_>>(), n_fixed);
+            let owners = ctx.owners_of(&kept);
+            let links = ctx.links(&owners, kept.len());
+            assert_eq!(
+                lonely_after_order(&links, None, n_fixed),
+                ctx.unregistered_in_order(&kept).len()
+            );
+            for a in n_fixed..kept.len() {
+                for b in a + 1..kept.len() {
+                    for c in n_kept..n_cands {
+                        let mut trial = kept.clone();
+                        trial[a] = c;
+                        trial.remove(b);
+                        let trial = ctx.registration_order(&trial, n_fixed);
+                        let want = ctx.unregistered_in_order(&trial).len();
+                        let row = ctx.links_of(c, &owners, kept.len());
+                        let got = lonely_after_order(&links, Some((a, b, &row)), n_fixed);
+                        assert_eq!(got, want, "kept {kept:?} a {a} b {b} c {c} fixed {n_fixed}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
