@@ -46,6 +46,20 @@ pub struct GridRay {
     dir: [f64; 2],
 }
 
+/// One axis of a traversal: from coordinate `pos` in cell `cell`, moving `u` per unit of
+/// ray length, the cell step (-1, 0 or 1), the ray length to the first cell boundary and the
+/// length between boundaries (both infinite when `u` is 0).
+#[inline]
+pub fn axis_crossing(pos: f64, cell: i64, u: f64) -> (i64, f64, f64) {
+    if u > 0.0 {
+        (1, ((cell + 1) as f64 - pos) / u, 1.0 / u)
+    } else if u < 0.0 {
+        (-1, (pos - cell as f64) / -u, -1.0 / u)
+    } else {
+        (0, f64::INFINITY, f64::INFINITY)
+    }
+}
+
 impl GridRay {
     /// A ray in cell units on a `width` × `height` grid from `start` to `end`. A start
     /// outside the grid yields nothing (clip first if you need that case).
@@ -61,17 +75,8 @@ impl GridRay {
         } else {
             (0.0, 0.0)
         };
-        let axis = |pos: f64, cell: i64, u: f64| -> (i64, f64, f64) {
-            if u > 0.0 {
-                (1, ((cell + 1) as f64 - pos) / u, 1.0 / u)
-            } else if u < 0.0 {
-                (-1, (pos - cell as f64) / -u, -1.0 / u)
-            } else {
-                (0, f64::INFINITY, f64::INFINITY)
-            }
-        };
-        let (step_col, t_max_col, t_delta_col) = axis(start[0], col, ux);
-        let (step_row, t_max_row, t_delta_row) = axis(start[1], row, uy);
+        let (step_col, t_max_col, t_delta_col) = axis_crossing(start[0], col, ux);
+        let (step_row, t_max_row, t_delta_row) = axis_crossing(start[1], row, uy);
         let inside = col >= 0 && row >= 0 && col < width as i64 && row < height as i64;
         Self {
             width: width as i64,

@@ -122,6 +122,20 @@ pub struct PlanStats {
     pub door_width_m: f64,
     /// Seconds per stage: rooms, reach, candidates, visibility, selection, tour.
     pub seconds: [f64; 6],
+    /// Process CPU seconds (user + system, all threads) per stage, in the same order (NaN
+    /// where the system does not tell).
+    pub cpu_seconds: [f64; 6],
+}
+
+/// CPU time (user + system) of the whole process so far, s; NaN when unavailable.
+pub fn process_cpu_seconds() -> f64 {
+    // SAFETY: getrusage only writes the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    s(u.ru_utime) + s(u.ru_stime)
 }
 
 /// A plan and what it rests on.
@@ -206,6 +220,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
     let mut stats = PlanStats::default();
     let robot = robot_model(params)?;
     let t0 = Instant::now();
+    let c0 = process_cpu_seconds();
 
     // Rooms from the BIM map (obstacles do not split rooms).
     let door_width_m = req
@@ -226,6 +241,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         },
     );
     let t1 = Instant::now();
+    let c1 = process_cpu_seconds();
 
     // What blocks the robot and the scanner: anything not free in the newest map.
     let newest = req.updated.unwrap_or(map);
@@ -250,6 +266,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         data: comps.labels.iter().map(|&l| wanted[l as usize]).collect(),
     };
     let t2 = Instant::now();
+    let c2 = process_cpu_seconds();
 
     // Candidates, with the kept stations first.
     let stencils = FootprintStencils::new(&robot, g.resolution);
@@ -280,6 +297,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
     ));
     stats.candidates = cands.len();
     let t3 = Instant::now();
+    let c3 = process_cpu_seconds();
 
     // Visibility.
     let floor_step = ((params.floor_sample_m / g.resolution).round() as usize).max(1);
@@ -289,6 +307,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
     let cells: Vec<(usize, usize)> = cands.iter().map(|c| c.cell).collect();
     let cov: Coverage = cover(&cells, &blocked, &reach.clearance, &tg, &limits);
     let t4 = Instant::now();
+    let c4 = process_cpu_seconds();
 
     // Selection.
     let cand_room: Vec<u32> = cands.iter().map(|c| c.room).collect();
@@ -307,6 +326,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         },
     );
     let t5 = Instant::now();
+    let c5 = process_cpu_seconds();
 
     // Tour: kept stations first in their given order, then the rest from the start.
     let kept: Vec<usize> = sel
@@ -363,6 +383,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         .map(|&(c, r)| g.cell_center(c, r))
         .collect();
     let t6 = Instant::now();
+    let c6 = process_cpu_seconds();
 
     // Stations in order.
     let mut stations = Vec::new();
@@ -438,6 +459,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         secs(t4, t5),
         secs(t5, t6),
     ];
+    stats.cpu_seconds = [c1 - c0, c2 - c1, c3 - c2, c4 - c3, c5 - c4, c6 - c5];
     Ok(Plan {
         stations,
         rooms,

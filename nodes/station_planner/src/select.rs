@@ -53,6 +53,7 @@ const SCALE: f64 = 1000.0;
 struct Ctx<'a> {
     cov: &'a Coverage,
     targets: &'a Targets,
+    seers: &'a SeenBy,
     p: SelectParams,
     floor_w: u64,
 }
@@ -77,6 +78,18 @@ impl Owners {
         }
     }
 
+    /// The stations that see target `id`, newest first.
+    fn of(&self, id: u32) -> impl Iterator<Item = usize> + '_ {
+        let mut e = self.head[id as usize];
+        std::iter::from_fn(move || {
+            (e != NONE).then(|| {
+                let s = self.station[e as usize] as usize;
+                e = self.next[e as usize];
+                s
+            })
+        })
+    }
+
     fn add(&mut self, station: usize, ids: &[u32]) {
         for &id in ids {
             let e = self.next.len() as u32;
@@ -91,33 +104,35 @@ impl Ctx<'_> {
     /// Does candidate `k` share the registration overlap with one of the first `n` chosen
     /// stations (in `owners`)? True when `n` is 0 (the first station needs no partner).
     fn registers_with_first(&self, k: usize, n: usize, owners: &Owners) -> bool {
-        if n == 0 {
-            return true;
-        }
-        let mut walls = vec![0usize; n];
-        let mut floor = vec![0usize; n];
+        n == 0
+            || self
+                .shared(k, n, |id| owners.of(id))
+                .iter()
+                .any(|&(w, f)| self.linked(w as usize, f as usize))
+    }
+
+    /// Per holder `0..n`: the wall cells and floor samples candidate `k` shares with it, where
+    /// `holders(id)` lists the holders of target `id` (others are ignored).
+    fn shared<I: Iterator<Item = usize>>(
+        &self,
+        k: usize,
+        n: usize,
+        holders: impl Fn(u32) -> I,
+    ) -> Vec<(u32, u32)> {
+        let mut count = vec![(0u32, 0u32); n];
         for &id in self.cov.of(k) {
             let wall = self.targets.is_wall(id);
-            let mut e = owners.head[id as usize];
-            while e != NONE {
-                let s = owners.station[e as usize] as usize;
-                e = owners.next[e as usize];
-                if s >= n {
-                    continue;
-                }
-                let c = if wall { &mut walls[s] } else { &mut floor[s] };
-                *c += 1;
-                let need = if wall {
-                    self.p.min_overlap_wall
-                } else {
-                    self.p.min_overlap_floor
-                };
-                if *c >= need {
-                    return true;
+            for s in holders(id) {
+                if let Some(e) = count.get_mut(s) {
+                    if wall {
+                        e.0 += 1;
+                    } else {
+                        e.1 += 1;
+                    }
                 }
             }
         }
-        false
+        count
     }
 
     /// Owner lists of the stations `list` (candidate indices), by position.
@@ -170,24 +185,23 @@ impl Ctx<'_> {
             || (floor > 0 && floor >= self.p.min_overlap_floor)
     }
 
+    /// Per candidate: does it share the registration overlap with candidate `k`?
+    fn linked_to(&self, k: usize) -> Vec<bool> {
+        self.shared(k, self.cov.len(), |id| {
+            self.seers.of(id).iter().map(|&c| c as usize)
+        })
+        .iter()
+        .map(|&(w, f)| self.linked(w as usize, f as usize))
+        .collect()
+    }
+
     /// Per station of `owners` (positions `0..n`): does candidate `k` share the registration
     /// overlap with it?
     fn links_of(&self, k: usize, owners: &Owners, n: usize) -> Vec<bool> {
-        let (mut walls, mut floor) = (vec![0usize; n], vec![0usize; n]);
-        for &id in self.cov.of(k) {
-            let wall = self.targets.is_wall(id);
-            let mut e = owners.head[id as usize];
-            while e != NONE {
-                let s = owners.station[e as usize] as usize;
-                e = owners.next[e as usize];
-                if wall {
-                    walls[s] += 1;
-                } else {
-                    floor[s] += 1;
-                }
-            }
-        }
-        (0..n).map(|s| self.linked(walls[s], floor[s])).collect()
+        self.shared(k, n, |id| owners.of(id))
+            .iter()
+            .map(|&(w, f)| self.linked(w as usize, f as usize))
+            .collect()
     }
 
     /// `links[a][b]`: stations `a` and `b` (positions in `owners`) share the registration
@@ -243,7 +257,9 @@ fn lazy_greedy(
         .map(|&k| (gain(k, &st.seen_by), Reverse(k)))
         .filter(|g| g.0 > 0 || must_pick_one)
         .collect();
-    let mut deferred: Vec<usize> = Vec::new();
+    // Candidates with a gain that register with no chosen station, with their last gain
+    // (an upper bound of their gain now).
+    let mut deferred: Vec<(u64, usize)> = Vec::new();
     let mut added = 0;
     // `done` only changes when a station is taken.
     let mut finished = done(&st.seen_by);
@@ -263,14 +279,14 @@ fn lazy_greedy(
                 continue;
             }
             if g > 0 || need_one {
-                top = Some(k);
+                top = Some((g, k));
             }
             break;
         }
         let pick = match top {
-            Some(k) => {
+            Some((g, k)) => {
                 if !ctx.registers_with_first(k, st.chosen.len(), &st.owners) {
-                    deferred.push(k);
+                    deferred.push((g, k));
                     continue;
                 }
                 k
@@ -279,7 +295,7 @@ fn lazy_greedy(
                 // Nothing that gains registers: take the best deferred one and record it.
                 let best = deferred
                     .iter()
-                    .map(|&k| (gain(k, &st.seen_by), Reverse(k)))
+                    .map(|&(_, k)| (gain(k, &st.seen_by), Reverse(k)))
                     .filter(|&(g, _)| g > 0 || need_one)
                     .max();
                 let Some((_, Reverse(k))) = best else {
@@ -292,14 +308,15 @@ fn lazy_greedy(
         st.take(ctx, pick);
         added += 1;
         finished = done(&st.seen_by);
-        // The new station may be the partner the deferred ones lacked.
-        deferred.retain(|&k| k != pick);
-        heap.extend(
-            deferred
-                .drain(..)
-                .map(|k| (gain(k, &st.seen_by), Reverse(k)))
-                .filter(|g| g.0 > 0),
-        );
+        // The new station may be the partner the deferred ones lacked: those it links to go
+        // back with their old gain as the bound (the others still link to no station).
+        deferred.retain(|&(_, k)| k != pick);
+        if !deferred.is_empty() {
+            let linked = ctx.linked_to(pick);
+            let (back, stay): (Vec<_>, Vec<_>) = deferred.drain(..).partition(|&(_, k)| linked[k]);
+            deferred = stay;
+            heap.extend(back.into_iter().map(|(g, k)| (g, Reverse(k))));
+        }
     }
     added
 }
@@ -346,11 +363,20 @@ pub fn select(
     if p.floor_weight != 0.0 {
         variants.extend([(0.0, true), (0.0, false)]);
     }
+    let seers = SeenBy::new(cov, targets.len());
+    let forced = forced_candidates(&seers, targets.n_wall);
     let mut runs: Vec<Selection> = variants
         .par_iter()
         .map(|&(floor_weight, rooms_first)| {
             let q = SelectParams { floor_weight, ..p };
-            select_with(cov, targets, cand_room, room_order, fixed, q, rooms_first)
+            let ctx = Ctx {
+                cov,
+                targets,
+                seers: &seers,
+                p: q,
+                floor_w: (floor_weight * SCALE).round() as u64,
+            };
+            select_with(&ctx, cand_room, room_order, fixed, &forced, rooms_first)
         })
         .collect();
     let key = |s: &Selection| (s.unregistered.len(), s.stations.len());
@@ -360,27 +386,32 @@ pub fn select(
     runs.swap_remove(best)
 }
 
-/// [`select`] with the per-room stage first (`rooms_first`) or last.
+/// Candidates that are the only one to see some wall cell: every complete plan holds them.
+fn forced_candidates(seers: &SeenBy, n_wall: usize) -> Vec<usize> {
+    let mut forced: Vec<usize> = (0..n_wall as u32)
+        .filter_map(|id| match seers.of(id) {
+            &[k] => Some(k as usize),
+            _ => None,
+        })
+        .collect();
+    forced.sort_unstable();
+    forced.dedup();
+    forced
+}
+
+/// [`select`] with the per-room stage first (`rooms_first`) or last; `forced`: from
+/// [`forced_candidates`].
 fn select_with(
-    cov: &Coverage,
-    targets: &Targets,
+    ctx: &Ctx,
     cand_room: &[u32],
     room_order: &[u32],
     fixed: &[usize],
-    p: SelectParams,
+    forced: &[usize],
     rooms_first: bool,
 ) -> Selection {
-    let ctx = Ctx {
-        cov,
-        targets,
-        p,
-        floor_w: (p.floor_weight * SCALE).round() as u64,
-    };
+    let (cov, targets, p, seers) = (ctx.cov, ctx.targets, ctx.p, ctx.seers);
     let n_t = targets.len();
-    let mut coverable = vec![false; n_t];
-    for &id in &cov.ids {
-        coverable[id as usize] = true;
-    }
+    let coverable: Vec<bool> = (0..n_t as u32).map(|id| !seers.of(id).is_empty()).collect();
     let mut st = State {
         chosen: Vec::new(),
         seen_by: vec![0u16; n_t],
@@ -388,29 +419,13 @@ fn select_with(
         unregistered: Vec::new(),
     };
     for &k in fixed {
-        st.take(&ctx, k);
+        st.take(ctx, k);
     }
     // A wall cell that only one candidate sees forces that candidate into every complete
     // plan: taking those first tells the greedy what they already cover.
-    let mut only_seer = vec![NONE; targets.n_wall];
-    for k in 0..cov.len() {
-        for &id in cov.of(k) {
-            if targets.is_wall(id) {
-                let o = &mut only_seer[id as usize];
-                *o = if *o == NONE { k as u32 } else { NONE - 1 };
-            }
-        }
-    }
-    let mut forced: Vec<usize> = only_seer
-        .iter()
-        .filter(|&&o| o < NONE - 1)
-        .map(|&o| o as usize)
-        .collect();
-    forced.sort_unstable();
-    forced.dedup();
-    for k in forced {
+    for &k in forced {
         if !st.chosen.contains(&k) {
-            st.take(&ctx, k);
+            st.take(ctx, k);
         }
     }
     let wt = |id: u32| {
@@ -463,7 +478,7 @@ fn select_with(
                     .count()
                     >= need
             };
-            from_rooms += lazy_greedy(&ctx, pool, st, &gain, &done, !has_station);
+            from_rooms += lazy_greedy(ctx, pool, st, &gain, &done, !has_station);
         }
         from_rooms
     };
@@ -491,9 +506,9 @@ fn select_with(
     let from_verification;
     if rooms_first {
         from_rooms += per_room(&mut st);
-        from_verification = lazy_greedy(&ctx, &all, &mut st, &gain, &done, false);
+        from_verification = lazy_greedy(ctx, &all, &mut st, &gain, &done, false);
     } else {
-        from_verification = lazy_greedy(&ctx, &all, &mut st, &gain, &done, false);
+        from_verification = lazy_greedy(ctx, &all, &mut st, &gain, &done, false);
         // Every room with candidates still gets a station: the best registering one.
         for &room in room_order {
             let Some(pool) = pools.get(room as usize).filter(|p| !p.is_empty()) else {
@@ -509,7 +524,7 @@ fn select_with(
                     .map(|&id| wt(id))
                     .sum()
             };
-            from_rooms += lazy_greedy(&ctx, pool, &mut st, &any, &|_: &[u16]| true, true);
+            from_rooms += lazy_greedy(ctx, pool, &mut st, &any, &|_: &[u16]| true, true);
         }
     }
 
@@ -556,115 +571,123 @@ fn select_with(
         }
         removed += 1;
     }
-    let mut kept: Vec<usize> = chosen
-        .iter()
-        .zip(&alive)
-        .filter(|(_, &a)| a)
-        .map(|(&k, _)| k)
-        .collect();
+    let kept = live(&chosen, &alive);
 
     // 4. Two for one: where one candidate sees every wall cell that only a pair of
     //    stations sees, it replaces both (keeping rooms and registration as they were).
-    let seers = SeenBy::new(cov, n_t);
     let mut swaps = 0;
-    let is_fixed = |k: usize| fixed.contains(&k);
-    let mut a = 0;
-    // Owners and links by position in `kept`, rebuilt only when a swap changes it.
-    kept = ctx.registration_order(&kept, n_fixed);
-    let mut owners = ctx.owners_of(&kept);
-    let mut links = ctx.links(&owners, kept.len());
-    let mut lonely = lonely_after_order(&links, None, n_fixed);
-    while a < kept.len() {
-        let mut done_a = true;
-        if !is_fixed(kept[a]) {
-            // Partners: stations sharing a wall cell with `a`.
-            let mut partners: Vec<usize> = Vec::new();
-            for &id in cov.of(kept[a]) {
-                if !targets.is_wall(id) {
-                    continue;
-                }
-                let mut e = owners.head[id as usize];
-                while e != NONE {
-                    let b = owners.station[e as usize] as usize;
-                    e = owners.next[e as usize];
-                    if b > a && !is_fixed(kept[b]) && !partners.contains(&b) {
-                        partners.push(b);
-                    }
-                }
-            }
-            for b in partners {
-                let (ka, kb) = (kept[a], kept[b]);
-                let sees = |k: usize, id: u32| cov.of(k).binary_search(&id).is_ok();
-                // Wall cells no other station sees.
-                let mut only: Vec<u32> = Vec::new();
-                for &id in cov.of(ka).iter().chain(cov.of(kb)) {
-                    if targets.is_wall(id) {
-                        let n = u16::from(sees(ka, id)) + u16::from(sees(kb, id));
-                        if seen_by[id as usize] == n {
-                            only.push(id);
-                        }
-                    }
-                }
-                only.sort_unstable();
-                only.dedup();
-                let Some(&first) = only.first() else {
-                    continue;
-                };
-                // Rooms that would lose their last station.
-                let alone = |k: usize| {
-                    let r = cand_room[k];
-                    !kept
-                        .iter()
-                        .any(|&o| o != ka && o != kb && cand_room[o] == r)
-                };
-                let need_room: Vec<u32> = [ka, kb]
-                    .iter()
-                    .filter(|&&k| alone(k))
-                    .map(|&k| cand_room[k])
-                    .collect();
-                let (lo, hi) = (
-                    seers.offsets[first as usize],
-                    seers.offsets[first as usize + 1],
-                );
-                let best = seers.cands[lo..hi]
-                    .iter()
-                    .map(|&c| c as usize)
-                    .filter(|&c| {
-                        !kept.contains(&c)
-                            && need_room.iter().all(|&r| cand_room[c] == r)
-                            && only.iter().all(|&id| sees(c, id))
-                    })
-                    .max_by_key(|&c| (cov.of(c).len(), Reverse(c)));
-                let Some(c) = best else {
-                    continue;
-                };
-                // Registration groups with c in a's place and b gone.
-                let c_links = ctx.links_of(c, &owners, kept.len());
-                let now = lonely_after_order(&links, Some((a, b, &c_links)), n_fixed);
-                if now > lonely {
-                    continue;
-                }
-                lonely = now;
-                for &id in cov.of(ka).iter().chain(cov.of(kb)) {
-                    seen_by[id as usize] -= 1;
-                }
-                for &id in cov.of(c) {
-                    seen_by[id as usize] += 1;
-                }
-                kept[a] = c;
-                kept.remove(b);
-                kept = ctx.registration_order(&kept, n_fixed);
-                owners = ctx.owners_of(&kept);
-                links = ctx.links(&owners, kept.len());
-                swaps += 1;
-                done_a = false;
+    // Stations live in slots (the fixed ones first); a swap kills two slots and appends one,
+    // so owner lists and links by slot are only ever extended.
+    let mut slots: Vec<usize> = kept;
+    let mut alive = vec![true; slots.len()];
+    let mut in_plan = vec![false; cov.len()];
+    for &k in &slots {
+        in_plan[k] = true;
+    }
+    let mut owners = ctx.owners_of(&slots);
+    let mut links = ctx.links(&owners, slots.len());
+    let mut lonely = lonely_after_order(&links, &alive, None, n_fixed);
+    let mut only: Vec<u32> = Vec::new();
+    let mut partners: Vec<usize> = Vec::new();
+    let mut a = n_fixed;
+    while a < slots.len() {
+        if !alive[a] {
+            a += 1;
+            continue;
+        }
+        // Partners: later live stations sharing a wall cell with `a`.
+        partners.clear();
+        for &id in cov.of(slots[a]) {
+            if !targets.is_wall(id) {
                 break;
             }
+            partners.extend(owners.of(id).filter(|&b| b > a && alive[b]));
         }
-        if done_a {
-            a += 1;
+        partners.sort_unstable();
+        partners.dedup();
+        for &b in &partners {
+            let (ka, kb) = (slots[a], slots[b]);
+            let sees = |k: usize, id: u32| cov.of(k).binary_search(&id).is_ok();
+            // Wall cells no other station sees (a merge of the two sorted lists).
+            only.clear();
+            let (la, lb) = (cov.of(ka), cov.of(kb));
+            let (mut i, mut j) = (0, 0);
+            while i < la.len() || j < lb.len() {
+                let (x, y) = (
+                    la.get(i).copied().unwrap_or(u32::MAX),
+                    lb.get(j).copied().unwrap_or(u32::MAX),
+                );
+                let id = x.min(y);
+                if !targets.is_wall(id) {
+                    break;
+                }
+                let n = u16::from(x == id) + u16::from(y == id);
+                i += usize::from(x == id);
+                j += usize::from(y == id);
+                if seen_by[id as usize] == n {
+                    only.push(id);
+                }
+            }
+            let Some(&first) = only.first() else {
+                continue;
+            };
+            // Rooms that would lose their last station.
+            let alone = |k: usize| {
+                let r = cand_room[k];
+                !(0..slots.len()).any(|o| alive[o] && o != a && o != b && cand_room[slots[o]] == r)
+            };
+            let need_room: Vec<u32> = [ka, kb]
+                .iter()
+                .filter(|&&k| alone(k))
+                .map(|&k| cand_room[k])
+                .collect();
+            let best = seers
+                .of(first)
+                .iter()
+                .map(|&c| c as usize)
+                .filter(|&c| {
+                    !in_plan[c]
+                        && need_room.iter().all(|&r| cand_room[c] == r)
+                        && only.iter().all(|&id| sees(c, id))
+                })
+                .max_by_key(|&c| (cov.of(c).len(), Reverse(c)));
+            let Some(c) = best else {
+                continue;
+            };
+            // Registration with c in a's place and b gone.
+            let c_links = ctx.links_of(c, &owners, slots.len());
+            let now = lonely_after_order(&links, &alive, Some((a, b, &c_links)), n_fixed);
+            if now > lonely {
+                continue;
+            }
+            lonely = now;
+            for &id in la.iter().chain(lb) {
+                seen_by[id as usize] -= 1;
+            }
+            for &id in cov.of(c) {
+                seen_by[id as usize] += 1;
+            }
+            let new = slots.len();
+            alive[a] = false;
+            alive[b] = false;
+            in_plan[ka] = false;
+            in_plan[kb] = false;
+            in_plan[c] = true;
+            for (row, &l) in links.iter_mut().zip(&c_links) {
+                row.push(l);
+            }
+            let mut row = c_links;
+            row.push(false);
+            links.push(row);
+            owners.add(new, cov.of(c));
+            slots.push(c);
+            alive.push(true);
+            swaps += 1;
+            break;
         }
+        a += 1;
     }
+    let mut kept = ctx.registration_order(&live(&slots, &alive), n_fixed);
 
     // 5. Bridges: a station without an earlier partner gets one inserted before it, a
     //    candidate that registers with it and with a station before it.
@@ -714,6 +737,16 @@ fn select_with(
     }
 }
 
+/// The items whose `alive` flag is set, in order.
+fn live(items: &[usize], alive: &[bool]) -> Vec<usize> {
+    items
+        .iter()
+        .zip(alive)
+        .filter(|(_, &a)| a)
+        .map(|(&k, _)| k)
+        .collect()
+}
+
 /// For each target, the candidates that see it (the transpose of [`Coverage`]).
 struct SeenBy {
     offsets: Vec<usize>,
@@ -721,6 +754,11 @@ struct SeenBy {
 }
 
 impl SeenBy {
+    /// The candidates that see target `id`.
+    fn of(&self, id: u32) -> &[u32] {
+        &self.cands[self.offsets[id as usize]..self.offsets[id as usize + 1]]
+    }
+
     fn new(cov: &Coverage, n_targets: usize) -> Self {
         let mut offsets = vec![0usize; n_targets + 1];
         for &id in &cov.ids {
@@ -763,13 +801,15 @@ impl SeenBy {
 }
 
 /// How many stations [`Ctx::unregistered_in_order`] finds after
-/// [`Ctx::registration_order`], from the registration graph `links` alone; with `swap` =
+/// [`Ctx::registration_order`] of the `alive` stations (in order), from the registration
+/// graph `links` alone; with `swap` =
 /// (a, b, row), as if station `a` had the links `row` and station `b` were gone (neither may
 /// be one of the first `n_fixed`). The order places the fixed stations (at least the first)
 /// and then exhausts their connected groups before it starts another, so the count is the
 /// fixed stations without an earlier fixed partner plus the groups holding no fixed one.
 fn lonely_after_order(
     links: &[Vec<bool>],
+    alive: &[bool],
     swap: Option<(usize, usize, &[bool])>,
     n_fixed: usize,
 ) -> usize {
@@ -780,7 +820,7 @@ fn lonely_after_order(
         Some((a, _, row)) if j == a => row[i],
         _ => links[i][j],
     };
-    let live: Vec<usize> = (0..n).filter(|&i| Some(i) != gone).collect();
+    let live: Vec<usize> = (0..n).filter(|&i| alive[i] && Some(i) != gone).collect();
     if live.len() < 2 {
         return 0;
     }
@@ -851,6 +891,7 @@ mod tests {
             n_wall: 6,
             id_of_cell: vec![],
             floor_sample_area_m2: 0.0,
+            floor_step: 1,
         };
         (Coverage { offsets, ids }, t)
     }
@@ -894,6 +935,7 @@ mod tests {
                 offsets.push(ids.len());
             }
             let cov = Coverage { offsets, ids };
+            let seers = SeenBy::new(&cov, n_targets as usize);
             let t = Targets {
                 cell: (0..n_targets).collect(),
                 normal: vec![[0.0, 0.0]; n_targets as usize],
@@ -901,6 +943,7 @@ mod tests {
                 n_wall: 20,
                 id_of_cell: vec![],
                 floor_sample_area_m2: 0.0,
+                floor_step: 1,
             };
             let ctx = Ctx {
                 cov: &cov,
@@ -911,6 +954,7 @@ mod tests {
                     min_overlap_wall: 1 + rnd(3) as usize,
                     min_overlap_floor: 2 + rnd(2) as usize,
                 },
+                seers: &seers,
                 floor_w: 0,
             };
             let n_kept = 3 + rnd(4) as usize;
@@ -919,7 +963,7 @@ mod tests {
             let owners = ctx.owners_of(&kept);
             let links = ctx.links(&owners, kept.len());
             assert_eq!(
-                lonely_after_order(&links, None, n_fixed),
+                lonely_after_order(&links, &vec![true; kept.len()], None, n_fixed),
                 ctx.unregistered_in_order(&kept).len()
             );
             for a in n_fixed..kept.len() {
@@ -931,7 +975,12 @@ mod tests {
                         let trial = ctx.registration_order(&trial, n_fixed);
                         let want = ctx.unregistered_in_order(&trial).len();
                         let row = ctx.links_of(c, &owners, kept.len());
-                        let got = lonely_after_order(&links, Some((a, b, &row)), n_fixed);
+                        let got = lonely_after_order(
+                            &links,
+                            &vec![true; kept.len()],
+                            Some((a, b, &row)),
+                            n_fixed,
+                        );
                         assert_eq!(got, want, "kept {kept:?} a {a} b {b} c {c} fixed {n_fixed}");
                     }
                 }

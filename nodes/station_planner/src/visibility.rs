@@ -15,7 +15,7 @@
 use rayon::prelude::*;
 
 use bimscan_maps::grid::morphology::{distance_transform, Mask};
-use bimscan_maps::grid::raycast::GridRay;
+use bimscan_maps::grid::raycast::axis_crossing;
 
 use crate::params::ScannerParams;
 
@@ -37,6 +37,9 @@ pub struct Targets {
     pub id_of_cell: Vec<u32>,
     /// Floor area one floor sample stands for, m².
     pub floor_sample_area_m2: f64,
+    /// Floor samples sit on cells (c, r) with `c % floor_step == r % floor_step ==
+    /// floor_step / 2`.
+    pub floor_step: usize,
 }
 
 impl Targets {
@@ -124,6 +127,7 @@ pub fn targets(
         n_wall,
         id_of_cell,
         floor_sample_area_m2,
+        floor_step: step,
     }
 }
 
@@ -243,13 +247,26 @@ struct Scratch {
 
 /// [`SkipTable`] code of a cell that stops a ray.
 const STOP: u8 = u8::MAX;
+/// [`SkipTable`] code of a wall target cell (walked, not jumped).
+const TARGET: u8 = u8::MAX - 1;
+/// Largest jump code.
+const MAX_JUMP: u8 = u8::MAX - 2;
+/// Edge of the square tiles the table is stored in (a tile of codes is one cache line, so a
+/// ray stepping through a tile does not miss the cache at every row it crosses).
+const TILE: usize = 8;
 
-/// Per cell: [`STOP`] for a blocked cell, else how far (cells) a ray entering it may jump
-/// without passing a blocked cell or a wall target. Rays in open rooms then take a few
-/// jumps instead of hundreds of cell steps, and see exactly what a full walk would.
+/// Per cell: [`STOP`] for a blocked cell, [`TARGET`] for a wall target, else how far
+/// (cells) a ray entering it may jump without passing a blocked cell or a wall target. Rays
+/// in open rooms then take a few jumps instead of hundreds of cell steps, and see exactly
+/// what a full walk would. Stored in 8 x 8 tiles with a ring of [`STOP`] cells around the
+/// grid, so a ray's single steps need no bounds checks.
 struct SkipTable {
     code: Vec<u8>,
+    /// Grid size without the ring.
     width: usize,
+    height: usize,
+    /// Tiles per padded row.
+    tiles_x: usize,
 }
 
 impl SkipTable {
@@ -258,21 +275,109 @@ impl SkipTable {
     /// ray crosses up to t + s has its centre within s + √2 of this cell's centre, so its
     /// clearance is above c − s − √2 (a distance function is 1-Lipschitz). Wall targets
     /// touch a wall (clearance ≤ 1), so jumping s = c − 2.5 passes neither.
-    fn new(blocked: &Mask, clearance: &[f32]) -> Self {
-        Self {
-            width: blocked.width,
-            code: blocked
-                .data
-                .par_iter()
-                .zip(clearance.par_iter())
-                .map(|(&b, &c)| {
-                    if b {
-                        STOP
-                    } else {
-                        (c - 2.5).floor().clamp(0.0, (STOP - 1) as f32) as u8
+    fn new(blocked: &Mask, clearance: &[f32], targets: &Targets) -> Self {
+        let (w, h) = (blocked.width, blocked.height);
+        let tiles_x = (w + 2).div_ceil(TILE);
+        let tiles_y = (h + 2).div_ceil(TILE);
+        let mut code = vec![STOP; tiles_x * tiles_y * TILE * TILE];
+        let mut t = Self {
+            code: Vec::new(),
+            width: w,
+            height: h,
+            tiles_x,
+        };
+        // One band of tile rows per task.
+        code.par_chunks_mut(tiles_x * TILE * TILE)
+            .enumerate()
+            .for_each(|(ty, band)| {
+                for pr in ty * TILE..(ty + 1) * TILE {
+                    if pr == 0 || pr > h {
+                        continue;
                     }
-                })
-                .collect(),
+                    let r = pr - 1;
+                    for c in 0..w {
+                        let i = r * w + c;
+                        let v = if blocked.data[i] {
+                            STOP
+                        } else if targets.id_of_cell[i] != NO_TARGET
+                            && targets.is_wall(targets.id_of_cell[i])
+                        {
+                            TARGET
+                        } else {
+                            (clearance[i] - 2.5).floor().clamp(0.0, f32::from(MAX_JUMP)) as u8
+                        };
+                        band[t.index(c + 1, pr) - ty * tiles_x * TILE * TILE] = v;
+                    }
+                }
+            });
+        t.code = code;
+        t
+    }
+
+    /// Position in `code` of padded cell (`pc`, `pr`).
+    #[inline]
+    fn index(&self, pc: usize, pr: usize) -> usize {
+        (((pr / TILE) * self.tiles_x + pc / TILE) * TILE + pr % TILE) * TILE + pc % TILE
+    }
+
+    /// Walks from the centre of cell (`c`, `r`) along the unit direction `u` for `length`
+    /// cells (Amanatides-Woo, x first on ties so the cells form a 4-connected chain, as
+    /// [`GridRay`] does), jumping where the table allows, and calls `target` with every
+    /// wall target cell entered. Returns the distance at which a blocking cell (or the edge
+    /// of the grid) was entered, or `None` when the ray got to `length` unblocked.
+    #[inline]
+    fn walk(
+        &self,
+        c: usize,
+        r: usize,
+        u: [f64; 2],
+        length: f64,
+        mut target: impl FnMut(usize, usize),
+    ) -> Option<f64> {
+        let o = [c as f64 + 1.5, r as f64 + 1.5];
+        let (mut col, mut row) = (c as i64 + 1, r as i64 + 1);
+        let (sx, mut tx, dx) = axis_crossing(o[0], col, u[0]);
+        let (sy, mut ty, dy) = axis_crossing(o[1], row, u[1]);
+        let mut entry = 0.0;
+        let (pw, ph) = (self.width as i64 + 2, self.height as i64 + 2);
+        loop {
+            let code = self.code[self.index(col as usize, row as usize)];
+            if code == STOP {
+                return Some(entry);
+            }
+            if code == TARGET {
+                target(col as usize - 1, row as usize - 1);
+            } else if code > 0 {
+                let t = entry + f64::from(code);
+                if t > length {
+                    return None;
+                }
+                let p = [o[0] + t * u[0], o[1] + t * u[1]];
+                col = p[0].floor() as i64;
+                row = p[1].floor() as i64;
+                if col < 0 || row < 0 || col >= pw || row >= ph {
+                    return Some(t);
+                }
+                tx = t + axis_crossing(p[0], col, u[0]).1;
+                ty = t + axis_crossing(p[1], row, u[1]).1;
+                entry = t;
+                continue;
+            }
+            if tx <= ty {
+                if tx > length {
+                    return None;
+                }
+                col += sx;
+                entry = tx;
+                tx += dx;
+            } else {
+                if ty > length {
+                    return None;
+                }
+                row += sy;
+                entry = ty;
+                ty += dy;
+            }
         }
     }
 }
@@ -305,8 +410,8 @@ pub fn cover(
         fresh = distance_transform(&stop);
         &fresh[..]
     };
-    let skip = SkipTable::new(blocked, clearance);
-    let floor = floor_offsets(limits);
+    let skip = SkipTable::new(blocked, clearance, targets);
+    let floor = FloorDisc::new(limits);
     let lists: Vec<Vec<u32>> = stations
         .par_iter()
         .map_init(
@@ -339,18 +444,36 @@ pub fn cover(
     Coverage { offsets, ids }
 }
 
-/// Cell offsets at which a floor sample can count, by [`SightLimits::floor_ok`].
-fn floor_offsets(limits: &SightLimits) -> Vec<(i32, i32)> {
-    let n = limits.floor_reach_cells().ceil() as i32 + 1;
-    let mut v = Vec::new();
-    for dr in -n..=n {
-        for dc in -n..=n {
-            if limits.floor_ok(f64::from(dc).hypot(f64::from(dr))) {
-                v.push((dc, dr));
-            }
-        }
+/// The offsets (cells) at which a floor sample can count by [`SightLimits::floor_ok`], as a
+/// square table of half-size `n`.
+struct FloorDisc {
+    n: i64,
+    ok: Vec<bool>,
+}
+
+impl FloorDisc {
+    fn new(limits: &SightLimits) -> Self {
+        let n = limits.floor_reach_cells().ceil() as i64 + 1;
+        let side = 2 * n + 1;
+        let ok = (0..side * side)
+            .map(|k| limits.floor_ok(((k % side - n) as f64).hypot((k / side - n) as f64)))
+            .collect();
+        Self { n, ok }
     }
-    v
+
+    fn ok(&self, dc: i64, dr: i64) -> bool {
+        self.ok[((dr + self.n) * (2 * self.n + 1) + dc + self.n) as usize]
+    }
+}
+
+/// The sample coordinates `k·step + step/2` in `[lo, hi]` (clamped to `0..size`).
+fn lattice(lo: i64, hi: i64, step: usize, size: usize) -> impl Iterator<Item = usize> {
+    let (step, half) = (step as i64, (step / 2) as i64);
+    let lo = lo.max(0);
+    let first = lo + (half - lo).rem_euclid(step);
+    (first..=hi.min(size as i64 - 1))
+        .step_by(step as usize)
+        .map(|v| v as usize)
 }
 
 /// Adds the floor samples seen from the centre of cell (`c`, `r`) to `s.list`.
@@ -359,35 +482,27 @@ fn see_floor(
     r: usize,
     skip: &SkipTable,
     targets: &Targets,
-    offsets: &[(i32, i32)],
+    disc: &FloorDisc,
     s: &mut Scratch,
 ) {
-    let w = skip.width;
-    let h = skip.code.len() / w;
-    let origin = [c as f64 + 0.5, r as f64 + 0.5];
-    for &(dc, dr) in offsets {
-        let (tc, tr) = (c as i64 + i64::from(dc), r as i64 + i64::from(dr));
-        if tc < 0 || tr < 0 || tc >= w as i64 || tr >= h as i64 {
-            continue;
-        }
-        let id = targets.id_of_cell[tr as usize * w + tc as usize];
-        if id == NO_TARGET || targets.is_wall(id) {
-            continue;
-        }
-        let mut ray = GridRay::new(w, h, origin, [tc as f64 + 0.5, tr as f64 + 0.5]);
-        let mut clear = true;
-        while let Some(cell) = ray.next() {
-            let code = skip.code[cell.row * w + cell.col];
-            if code == STOP {
-                clear = false;
-                break;
+    let (w, h) = (skip.width, skip.height);
+    let (ci, ri) = (c as i64, r as i64);
+    let step = targets.floor_step.max(1);
+    for tr in lattice(ri - disc.n, ri + disc.n, step, h) {
+        for tc in lattice(ci - disc.n, ci + disc.n, step, w) {
+            let (dc, dr) = (tc as i64 - ci, tr as i64 - ri);
+            if !disc.ok(dc, dr) {
+                continue;
             }
-            if code > 0 {
-                ray.skip_to(cell.entry + f64::from(code));
+            let id = targets.id_of_cell[tr * w + tc];
+            if id == NO_TARGET || targets.is_wall(id) {
+                continue;
             }
-        }
-        if clear {
-            s.list.push(id);
+            let (dx, dy) = (dc as f64, dr as f64);
+            let d = dx.hypot(dy);
+            if skip.walk(c, r, [dx / d, dy / d], d, |_, _| {}).is_none() {
+                s.list.push(id);
+            }
         }
     }
 }
@@ -402,37 +517,25 @@ fn see_walls(
     s: &mut Scratch,
 ) {
     let w = skip.width;
-    let h = skip.code.len() / w;
-    let origin = [c as f64 + 0.5, r as f64 + 0.5];
     let reach = limits.reach_cells + 1.0;
     // One ray: walk to the first blocking cell or the reach; returns the length walked.
     let cast = |angle: f64, s: &mut Scratch| -> f64 {
-        let mut ray = GridRay::polar(w, h, origin, angle, reach);
-        while let Some(cell) = ray.next() {
-            let i = cell.row * w + cell.col;
-            let code = skip.code[i];
-            if code == STOP {
-                return cell.entry;
+        let (sin, cos) = angle.sin_cos();
+        let seen = &mut s.seen;
+        let list = &mut s.list;
+        skip.walk(c, r, [cos, sin], reach, |tc, tr| {
+            let id = targets.id_of_cell[tr * w + tc];
+            if seen[id as usize / 64] & (1 << (id % 64)) != 0 {
+                return;
             }
-            if code > 0 {
-                ray.skip_to(cell.entry + f64::from(code));
-                continue;
-            }
-            let id = targets.id_of_cell[i];
-            if id == NO_TARGET
-                || !targets.is_wall(id)
-                || s.seen[id as usize / 64] & (1 << (id % 64)) != 0
-            {
-                continue;
-            }
-            let dx = cell.col as f64 - c as f64;
-            let dy = cell.row as f64 - r as f64;
+            let dx = tc as f64 - c as f64;
+            let dy = tr as f64 - r as f64;
             if limits.wall_ok(dx, dy, targets.normal[id as usize]) {
-                s.seen[id as usize / 64] |= 1 << (id % 64);
-                s.list.push(id);
+                seen[id as usize / 64] |= 1 << (id % 64);
+                list.push(id);
             }
-        }
-        reach
+        })
+        .unwrap_or(reach)
     };
     const FAN: usize = 64;
     let tau = std::f64::consts::TAU;
@@ -459,6 +562,7 @@ fn see_walls(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use bimscan_maps::grid::raycast::GridRay;
 
     /// A square room of `n` cells inside a one-cell wall, with a pillar.
     fn room(n: usize, pillar: bool) -> (Mask, Mask) {

@@ -1,6 +1,8 @@
 //! Planning benchmark: every shared IFC reference storey and a synthetic 100 m x 100 m floor
 //! at 0.05 m (4 M cells, 49 rooms). Prints per map the time, stations, coverage and peak
-//! memory (VmHWM); with `--out DIR` also writes stations.json and the images per map.
+//! memory (VmHWM); with `--out DIR` also writes stations.json and the images per map. Times:
+//! wall and process CPU (user + system, all threads) of the whole plan, then per stage
+//! (rooms, reach, candidates, visibility, selection, tour) in ms.
 //!
 //! `cargo run --release -p bimscan-station-planner --bin bench_plan -- [--out DIR] [--only NAME] [MAP.yaml ...]`
 
@@ -10,7 +12,9 @@ use std::time::Instant;
 use bimscan_maps::grid::nav2::read_map;
 use bimscan_maps::grid::OccupancyGrid;
 use bimscan_station_planner::output::StationsFile;
-use bimscan_station_planner::{plan, render, synthetic, PlanRequest, PlannerParams};
+use bimscan_station_planner::{
+    plan, process_cpu_seconds, render, synthetic, PlanRequest, PlannerParams,
+};
 
 fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -56,6 +60,7 @@ fn shared_maps() -> Vec<PathBuf> {
 
 fn run(name: &str, grid: &OccupancyGrid, params: &PlannerParams, out: Option<&Path>) {
     let t = Instant::now();
+    let cpu = process_cpu_seconds();
     let req = PlanRequest {
         map: grid,
         updated: None,
@@ -66,12 +71,15 @@ fn run(name: &str, grid: &OccupancyGrid, params: &PlannerParams, out: Option<&Pa
     match plan(&req, params) {
         Ok(p) => {
             let secs = t.elapsed().as_secs_f64();
+            let cpu = process_cpu_seconds() - cpu;
             let s = &p.stats;
+            let ms = |v: [f64; 6]| v.map(|x| (x * 1000.0).round() as i64);
             println!(
-                "{name:<48} {:>5}x{:<5} {:>6.3} s  stations {:>3}  rooms {:>3}  wall {:>6.2} %  floor {:>5.1} %  unseeable {:>4}  unreg {}  cand {:>5}  stages {:?}  peak {:.0} MB",
+                "{name:<48} {:>5}x{:<5} {:>6.3} s (cpu {:>6.3} s)  stations {:>3}  rooms {:>3}  wall {:>6.2} %  floor {:>5.1} %  unseeable {:>4}  unreg {}  cand {:>5}  stage ms {:?} cpu ms {:?}  peak {:.0} MB",
                 grid.geometry.width,
                 grid.geometry.height,
                 secs,
+                cpu,
                 p.stations.len(),
                 p.rooms.rooms.len(),
                 100.0 * p.wall_coverage,
@@ -79,7 +87,8 @@ fn run(name: &str, grid: &OccupancyGrid, params: &PlannerParams, out: Option<&Pa
                 p.unseeable.len(),
                 s.unregistered.len(),
                 s.candidates,
-                s.seconds.map(|x| (x * 1000.0).round() / 1000.0),
+                ms(s.seconds),
+                ms(s.cpu_seconds),
                 peak_rss_mb()
             );
             if let Some(dir) = out {
