@@ -40,10 +40,18 @@ pub struct RansacParams {
     pub seed: u64,
     /// Fits whose inlier normals crowd into two narrow angle windows more than this fraction
     /// are flat faces touched by a cylinder (wall-floor corners, beam and tray edges), not
-    /// pipes; see [`normal_concentration`]. 1.0 disables the test.
+    /// pipes; see [`concentrations`]. 1.0 disables the test.
     pub max_normal_concentration: f64,
     /// Half-width of those windows (degrees), a little above the normal-estimation noise.
     pub concentration_window_deg: f64,
+    /// Fits whose inlier normals crowd into two such windows by more than this fraction above
+    /// what the inliers' positions around the axis explain are faces too: a pipe's normals
+    /// follow the points around the arc, a face's normals stay put while its points spread.
+    /// This catches cylinders tucked into concave corners (wall-ceiling, beam-slab) whose face
+    /// normals scatter by several degrees (oblique views, range noise), which dilutes the
+    /// absolute concentration below `max_normal_concentration`; see
+    /// [`concentrations`]. 1.0 disables the test.
+    pub max_normal_excess: f64,
 }
 
 impl Default for RansacParams {
@@ -61,6 +69,7 @@ impl Default for RansacParams {
             seed: 7,
             max_normal_concentration: 0.6,
             concentration_window_deg: 3.0,
+            max_normal_excess: 0.25,
         }
     }
 }
@@ -162,6 +171,12 @@ pub fn check_params(p: &RansacParams) -> Result<(), String> {
         return Err(format!(
             "max_normal_concentration = {} must be in (0, 1]",
             p.max_normal_concentration
+        ));
+    }
+    if !(p.max_normal_excess > 0.0 && p.max_normal_excess <= 1.0) {
+        return Err(format!(
+            "max_normal_excess = {} must be in (0, 1]",
+            p.max_normal_excess
         ));
     }
     if !(p.concentration_window_deg >= 0.5 && p.concentration_window_deg <= 45.0) {
@@ -294,35 +309,66 @@ pub fn refine(
     })
 }
 
-/// Fraction of the inliers whose normals fall into the two densest windows of `window_deg`
-/// half-width in the angle the normal makes around the axis. A pipe's normals turn evenly
-/// over the seen arc, so any two narrow windows hold few of them; flat faces that a cylinder
-/// only touches keep one normal each, so one or two windows hold nearly all points.
-pub fn normal_concentration(
+/// Concentrations of the inliers around the axis: (normals, positions).
+///
+/// Normals: the fraction of the inliers whose normals fall into the two densest windows of
+/// `window_deg` half-width in the angle the normal makes around the axis. A pipe's normals
+/// turn evenly over the seen arc, so any two narrow windows hold few of them; flat faces that
+/// a cylinder only touches keep one normal each, so one or two windows hold nearly all points.
+///
+/// Positions: the same fraction for the inliers' positions around the axis, i.e. what the
+/// normals' concentration would be if every normal pointed exactly radially. A pipe seen
+/// over a narrow arc has both high; a face touched by the cylinder has its normals far more
+/// concentrated than its positions.
+pub fn concentrations(
     cyl: &Cylinder,
     points: &[Point3<f64>],
     normals: &[Vector3<f64>],
     inliers: &[usize],
     window_deg: f64,
-) -> f64 {
-    const BINS: usize = 360;
+) -> (f64, f64) {
     let (e1, e2) = perpendicular_basis(&cyl.axis);
+    let of_normals = two_window_fraction(
+        inliers.iter().filter_map(|&k| {
+            let radial = radial_of(cyl, &points[k]);
+            // Unoriented normals: flip to the radial side before taking the angle.
+            let nk = if normals[k].dot(&radial) < 0.0 {
+                -normals[k]
+            } else {
+                normals[k]
+            };
+            angle_around(&nk, &e1, &e2)
+        }),
+        window_deg,
+    );
+    let of_positions = two_window_fraction(
+        inliers
+            .iter()
+            .filter_map(|&k| angle_around(&radial_of(cyl, &points[k]), &e1, &e2)),
+        window_deg,
+    );
+    (of_normals, of_positions)
+}
+
+fn radial_of(cyl: &Cylinder, p: &Point3<f64>) -> Vector3<f64> {
+    let q = p - cyl.point;
+    q - cyl.axis.into_inner() * q.dot(&cyl.axis)
+}
+
+/// Angle (degrees, [0, 360)) of `v` in the plane spanned by `e1`, `e2`; None for a zero
+/// projection.
+fn angle_around(v: &Vector3<f64>, e1: &Vector3<f64>, e2: &Vector3<f64>) -> Option<f64> {
+    let (x, y) = (v.dot(e1), v.dot(e2));
+    (x != 0.0 || y != 0.0).then(|| y.atan2(x).to_degrees().rem_euclid(360.0))
+}
+
+/// Fraction of `angles` (degrees) in the two densest windows of `window_deg` half-width
+/// (1.0 for no angles).
+fn two_window_fraction(angles: impl Iterator<Item = f64>, window_deg: f64) -> f64 {
+    const BINS: usize = 360;
     let mut hist = [0usize; BINS];
     let mut n = 0usize;
-    for &k in inliers {
-        let q = points[k] - cyl.point;
-        let radial = q - cyl.axis.into_inner() * q.dot(&cyl.axis);
-        // Unoriented normals: flip to the radial side before taking the angle.
-        let nk = if normals[k].dot(&radial) < 0.0 {
-            -normals[k]
-        } else {
-            normals[k]
-        };
-        let (x, y) = (nk.dot(&e1), nk.dot(&e2));
-        if x == 0.0 && y == 0.0 {
-            continue;
-        }
-        let deg = y.atan2(x).to_degrees().rem_euclid(360.0);
+    for deg in angles {
         hist[(deg as usize).min(BINS - 1)] += 1;
         n += 1;
     }
@@ -346,6 +392,22 @@ pub fn normal_concentration(
         }
     }
     taken as f64 / n as f64
+}
+
+/// Is this fit a flat face (or two) that the cylinder only touches, not a pipe? Normals too
+/// concentrated in absolute terms, or much more concentrated than the positions explain.
+pub fn is_face(
+    cyl: &Cylinder,
+    points: &[Point3<f64>],
+    normals: &[Vector3<f64>],
+    inliers: &[usize],
+    p: &RansacParams,
+) -> bool {
+    if p.max_normal_concentration >= 1.0 && p.max_normal_excess >= 1.0 {
+        return false;
+    }
+    let (nc, pc) = concentrations(cyl, points, normals, inliers, p.concentration_window_deg);
+    nc > p.max_normal_concentration || (p.max_normal_excess < 1.0 && nc - pc > p.max_normal_excess)
 }
 
 /// Orthonormal pair perpendicular to `a`.
@@ -443,7 +505,7 @@ fn gauss_newton(
 
 /// Repeatedly extracts cylinders from one segment, removing the inliers each time, until no
 /// more cylinder with `min_inliers` support is found. Fits that fail the flat-face test
-/// ([`normal_concentration`] above `max_normal_concentration`) are not returned, but their
+/// ([`concentrations`] above `max_normal_concentration`) are not returned, but their
 /// inliers are removed too (they are explained, as faces), so the search goes on past them. Deterministic for a given `p.seed` and
 /// `segment_key` (so tiles processed in parallel give the same result as sequentially).
 pub fn extract_cylinders(
@@ -465,14 +527,7 @@ pub fn extract_cylinders(
         match fit_cylinder(&pts, &nrm, p, &mut rng) {
             Some(mut fit) => {
                 failures = 0;
-                let face = p.max_normal_concentration < 1.0
-                    && normal_concentration(
-                        &fit.cylinder,
-                        &pts,
-                        &nrm,
-                        &fit.inliers,
-                        p.concentration_window_deg,
-                    ) > p.max_normal_concentration;
+                let face = is_face(&fit.cylinder, &pts, &nrm, &fit.inliers, p);
                 let mut taken = vec![false; pts.len()];
                 for &k in &fit.inliers {
                     taken[k] = true;
@@ -595,6 +650,14 @@ mod tests {
         );
     }
 
+    fn face_tests_off() -> RansacParams {
+        RansacParams {
+            max_normal_concentration: 1.0,
+            max_normal_excess: 1.0,
+            ..Default::default()
+        }
+    }
+
     /// A wall-floor corner (two faces at 90°, normals with 1° noise) sampled densely.
     fn corner(seed: u64) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -623,13 +686,10 @@ mod tests {
     fn a_corner_between_two_faces_is_not_a_pipe() {
         let (pts, nrm) = corner(9);
         // Without the flat-face test RANSAC does find cylinders tangent to both faces...
-        let off = RansacParams {
-            max_normal_concentration: 1.0,
-            ..Default::default()
-        };
+        let off = face_tests_off();
         let fits = extract_cylinders(&pts, &nrm, &off, 1, 10);
         assert!(!fits.is_empty(), "the corner must tempt the RANSAC");
-        let conc = normal_concentration(&fits[0].cylinder, &pts, &nrm, &fits[0].inliers, 3.0);
+        let (conc, _) = concentrations(&fits[0].cylinder, &pts, &nrm, &fits[0].inliers, 3.0);
         assert!(conc > 0.8, "{conc}");
         // ...and the test rejects every one of them.
         let fits = extract_cylinders(&pts, &nrm, &RansacParams::default(), 1, 10);
@@ -640,13 +700,90 @@ mod tests {
         );
     }
 
+    /// A concave wall-ceiling corner scanned like the known-answer scenes (8 mm spacing, 2 mm
+    /// noise) with k-NN normals, which blend across the corner line: RANSAC without the face
+    /// tests finds cylinders tucked into it; with them none of pipe size survives.
+    #[test]
+    fn a_concave_corner_with_blended_normals_is_not_a_pipe() {
+        use bimscan_maps::cloud::normals::{estimate_normals, NormalParams};
+        use bimscan_maps::cloud::KnnIndex;
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let noise = Normal::new(0.0, 0.002).unwrap();
+        let mut pts32 = Vec::new();
+        for i in 0..250 {
+            for j in 0..40 {
+                let (x, u) = (i as f64 * 0.008, j as f64 * 0.008);
+                let e = noise.sample(&mut rng);
+                // Ceiling z = 0 seen from below (y > 0) and wall y = 0 (z < 0).
+                pts32.push(Point3::new(x as f32, u as f32, e as f32));
+                pts32.push(Point3::new(x as f32, (e) as f32, (-u - 0.004) as f32));
+            }
+        }
+        let index = KnnIndex::build(&pts32).unwrap();
+        let nr = estimate_normals(&pts32, &index, &NormalParams::default()).unwrap();
+        let pts: Vec<Point3<f64>> = pts32.iter().map(|p| p.cast()).collect();
+        let nrm: Vec<Vector3<f64>> = nr.normals.iter().map(|n| n.cast()).collect();
+        let off = face_tests_off();
+        let tempting = extract_cylinders(&pts, &nrm, &off, 1, 10);
+        assert!(!tempting.is_empty(), "the corner must tempt the RANSAC");
+        // What still passes is a fillet about the size of the k-NN neighbourhood (k = 16 at
+        // 8 mm spacing: ~15 mm), where the blended normals really turn like a small pipe's:
+        // a known limit, see the README. Nothing larger survives.
+        let fits = extract_cylinders(&pts, &nrm, &RansacParams::default(), 1, 10);
+        assert!(
+            fits.iter().all(|f| f.cylinder.radius < 0.02),
+            "{:?}",
+            fits.iter().map(|f| f.cylinder).collect::<Vec<_>>()
+        );
+    }
+
+    /// The 30 mm "pipe" of the known-answer scene (seed 2) in a beam-ceiling corner: the
+    /// inliers are the two faces' tangent strips, whose k-NN normals (obliquely scanned faces,
+    /// 2 mm range noise) scatter by several degrees, so fewer than 60 % fall into the two
+    /// ±3° windows; the normals are still far more concentrated than the positions.
+    #[test]
+    fn noisy_face_normals_in_a_corner_are_a_face_not_a_pipe() {
+        let cyl = Cylinder {
+            point: Point3::new(0.0, 0.03, -0.03),
+            axis: Unit::new_normalize(Vector3::x()),
+            radius: 0.03,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        let jitter = Normal::new(0.0, 5f64.to_radians()).unwrap();
+        let (mut pts, mut nrm) = (Vec::new(), Vec::new());
+        for k in 0..2000 {
+            let x = rng.gen_range(0.0..2.0);
+            let u: f64 = rng.gen_range(-0.019..0.019);
+            let j = Vector3::new(0.0, jitter.sample(&mut rng), jitter.sample(&mut rng));
+            // Ceiling strip (z = 0) and wall strip (y = 0) around the tangent lines.
+            if k % 2 == 0 {
+                pts.push(Point3::new(x, 0.03 + u, 0.0));
+                nrm.push((Vector3::z() + j).normalize());
+            } else {
+                pts.push(Point3::new(x, 0.0, -0.03 + u));
+                nrm.push((Vector3::y() + j).normalize());
+            }
+        }
+        let all: Vec<usize> = (0..pts.len()).collect();
+        let (nc, pc) = concentrations(&cyl, &pts, &nrm, &all, 3.0);
+        assert!(nc < 0.6 && nc - pc > 0.25, "{nc} {pc}");
+        let abs_only = RansacParams {
+            max_normal_excess: 1.0,
+            ..Default::default()
+        };
+        assert!(!is_face(&cyl, &pts, &nrm, &all, &abs_only));
+        assert!(is_face(&cyl, &pts, &nrm, &all, &RansacParams::default()));
+    }
+
     #[test]
     fn normals_of_a_pipe_are_spread_over_its_arc() {
         // A 90° arc is about what a scanner sees of a pipe close to a wall.
         let (pts, nrm, truth) = synthetic(0.03, 0.001, 3000, std::f64::consts::FRAC_PI_2, 10);
         let all: Vec<usize> = (0..pts.len()).collect();
-        let conc = normal_concentration(&truth, &pts, &nrm, &all, 3.0);
+        let (conc, pos) = concentrations(&truth, &pts, &nrm, &all, 3.0);
         assert!(conc < 0.2, "{conc}");
+        assert!((conc - pos).abs() < 0.05, "{conc} vs {pos}");
+        assert!(!is_face(&truth, &pts, &nrm, &all, &RansacParams::default()));
         let fit = fit_cylinder(
             &pts,
             &nrm,

@@ -62,6 +62,10 @@ fn closest_params(
     (den.abs() > 1e-12).then(|| ((b * e - c * d) / den, (a * e - b * d) / den))
 }
 
+/// A bend arc: (centre, u from the centre to the arc start, v the tangent at the start,
+/// angle rad).
+pub type BendFrame = (Point3<f64>, Vector3<f64>, Vector3<f64>, f64);
+
 /// Centre and frame of the bend arc for a corner, flow directions in/out and a bend radius:
 /// (centre, u from the centre to the arc start, v the tangent at the start, angle rad).
 pub fn bend_frame(
@@ -69,7 +73,7 @@ pub fn bend_frame(
     d_in: &Vector3<f64>,
     d_out: &Vector3<f64>,
     bend_radius: f64,
-) -> Option<(Point3<f64>, Vector3<f64>, Vector3<f64>, f64)> {
+) -> Option<BendFrame> {
     let theta = d_in.dot(d_out).clamp(-1.0, 1.0).acos();
     let inward = d_out - d_in * d_in.dot(d_out);
     if inward.norm() < 1e-9 {
@@ -85,14 +89,12 @@ pub fn bend_frame(
 /// mean squared residual.
 fn bend_support(
     points: &[Point3<f64>],
-    centre: &Point3<f64>,
-    u: &Vector3<f64>,
-    v: &Vector3<f64>,
-    theta: f64,
+    frame: &BendFrame,
     bend: f64,
     r: f64,
     tol: f64,
 ) -> (usize, f64) {
+    let (centre, u, v, theta) = (&frame.0, &frame.1, &frame.2, frame.3);
     let mut n = 0;
     let mut ss = 0.0;
     for p in points {
@@ -124,7 +126,7 @@ pub fn fit_bend_radius(
 ) -> Option<f64> {
     let eval = |bend: f64| -> (usize, f64) {
         match bend_frame(corner, d_in, d_out, bend) {
-            Some((c, u, v, th)) => bend_support(points, &c, &u, &v, th, bend, r, p.bend_tolerance),
+            Some(frame) => bend_support(points, &frame, bend, r, p.bend_tolerance),
             None => (0, f64::INFINITY),
         }
     };

@@ -7,6 +7,7 @@
 //! MergeGeometry ([`merge`]), elbows ([`elbows`]), GeometryToBIM ([`to_bim`]). Pipelines are
 //! YAML data ([`config`]). [`sim`] and [`score`] are the known-answer evidence.
 
+pub mod cli;
 pub mod config;
 pub mod cylinder;
 pub mod elbows;

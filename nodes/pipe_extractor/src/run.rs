@@ -496,6 +496,11 @@ fn add_stats(a: &mut TileStats, b: &TileStats) {
     a.segments += b.segments;
     a.curved_segments += b.curved_segments;
     a.cylinders += b.cylinders;
+    a.lod_s += b.lod_s;
+    a.filtering_s += b.filtering_s;
+    a.normals_s += b.normals_s;
+    a.segmentation_s += b.segmentation_s;
+    a.cylinders_s += b.cylinders_s;
 }
 
 fn finish_early(mut out: RunOutput, timer: Timer, opts: &RunOptions) -> Result<RunOutput> {

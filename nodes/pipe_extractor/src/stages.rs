@@ -152,6 +152,16 @@ pub struct TileStats {
     pub curved_segments: usize,
     /// Cylinders found.
     pub cylinders: usize,
+    /// Wall seconds in LoD (summed over tiles, which run in parallel).
+    pub lod_s: f64,
+    /// Wall seconds in filtering (summed over tiles).
+    pub filtering_s: f64,
+    /// Wall seconds in k-NN index and normals (summed over tiles).
+    pub normals_s: f64,
+    /// Wall seconds in region growing (summed over tiles).
+    pub segmentation_s: f64,
+    /// Wall seconds in RANSAC and ScanToGeometry (summed over tiles).
+    pub cylinders_s: f64,
 }
 
 fn cloud_err(e: impl std::fmt::Display) -> PipeError {
@@ -166,7 +176,12 @@ pub fn check_stages(s: &TileStages) -> Result<()> {
             .map_err(|e| PipeError::param("normals", "", &e.to_string()))?;
     }
     if let Some(seg) = &s.segmentation {
-        if !(seg.min_curvature <= seg.max_curvature) {
+        // NaN-rejecting on purpose: a NaN bound is refused too.
+        if seg
+            .min_curvature
+            .partial_cmp(&seg.max_curvature)
+            .is_none_or(|o| o.is_gt())
+        {
             return Err(PipeError::param(
                 "segmentation.min_curvature",
                 seg.min_curvature,
@@ -230,21 +245,19 @@ fn apply_filters(cloud: &mut PointCloud, f: &FilterParams) -> Result<usize> {
         let mask = crop_box(&cloud.points, &aabb, b.mode == BoxMode::Inner);
         cloud.retain_mask(&mask.keep).map_err(cloud_err)?;
     }
-    if f.statistical.is_some() || f.radius.is_some() {
-        if cloud.len() > 1 {
-            let index = KnnIndex::build(&cloud.points).map_err(cloud_err)?;
-            let mut keep = vec![true; cloud.len()];
-            if let Some(sp) = &f.statistical {
-                let m = statistical_outliers(&cloud.points, &index, sp).map_err(cloud_err)?;
-                keep.iter_mut().zip(&m.keep).for_each(|(k, m)| *k &= *m);
-            }
-            if let Some(rp) = &f.radius {
-                let m = radius_outliers(&cloud.points, &index, rp.distance, rp.min_count)
-                    .map_err(cloud_err)?;
-                keep.iter_mut().zip(&m.keep).for_each(|(k, m)| *k &= *m);
-            }
-            cloud.retain_mask(&keep).map_err(cloud_err)?;
+    if (f.statistical.is_some() || f.radius.is_some()) && cloud.len() > 1 {
+        let index = KnnIndex::build(&cloud.points).map_err(cloud_err)?;
+        let mut keep = vec![true; cloud.len()];
+        if let Some(sp) = &f.statistical {
+            let m = statistical_outliers(&cloud.points, &index, sp).map_err(cloud_err)?;
+            keep.iter_mut().zip(&m.keep).for_each(|(k, m)| *k &= *m);
         }
+        if let Some(rp) = &f.radius {
+            let m = radius_outliers(&cloud.points, &index, rp.distance, rp.min_count)
+                .map_err(cloud_err)?;
+            keep.iter_mut().zip(&m.keep).for_each(|(k, m)| *k &= *m);
+        }
+        cloud.retain_mask(&keep).map_err(cloud_err)?;
     }
     Ok(before - cloud.len())
 }
@@ -287,6 +300,12 @@ pub fn process_tile(
         ..Default::default()
     };
     let restarted = given_normals.is_some();
+    let mut clock = std::time::Instant::now();
+    let mut lap = |acc: &mut f64| {
+        let now = std::time::Instant::now();
+        *acc += (now - clock).as_secs_f64();
+        clock = now;
+    };
     if !restarted {
         if let Some(l) = &s.lod {
             if !cloud.is_empty() {
@@ -294,9 +313,11 @@ pub fn process_tile(
             }
         }
         stats.after_lod = cloud.len();
+        lap(&mut stats.lod_s);
         if let Some(f) = &s.filtering {
             stats.filtered = apply_filters(&mut cloud, f)?;
         }
+        lap(&mut stats.filtering_s);
     } else {
         stats.after_lod = cloud.len();
     }
@@ -347,9 +368,11 @@ pub fn process_tile(
             let index = KnnIndex::build(&cloud.points).map_err(cloud_err)?;
             let np = s.normals.unwrap_or_default();
             let nr = estimate_normals(&cloud.points, &index, &np).map_err(cloud_err)?;
+            lap(&mut stats.normals_s);
             let seg_params = s.segmentation.clone().unwrap_or_default();
             let seg = region_growing(&cloud.points, &nr, &index, &rg_params(&seg_params))
                 .map_err(cloud_err)?;
+            lap(&mut stats.segmentation_s);
             (nr.normals, Some(nr.curvature), seg.segments)
         }
     };
@@ -429,6 +452,7 @@ pub fn process_tile(
         }
     }
     stats.cylinders = pipes.iter().filter(|p| p.is_some()).count();
+    lap(&mut stats.cylinders_s);
     Ok(TileResult {
         points: cloud.points,
         normals,

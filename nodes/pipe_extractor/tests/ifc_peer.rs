@@ -118,7 +118,7 @@ fn ifcopenshell_opens_and_meshes_pipes_ifc() {
     for s in segs.iter().chain(fits) {
         assert_eq!(s["container"], "IfcBuildingStorey");
         assert!(s["faces"].as_u64().unwrap() > 8, "not meshed: {s}");
-        assert!(s["psets"].as_array().unwrap().len() >= 1, "{s}");
+        assert!(!s["psets"].as_array().unwrap().is_empty(), "{s}");
     }
     // Mesh extents agree with pipes.json: the bounding box of each segment's mesh holds both
     // end points and is no wider than the pipe's diameter around the axis.

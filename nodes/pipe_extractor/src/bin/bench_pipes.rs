@@ -6,6 +6,9 @@
 //! high-water mark) after each stage, as a Markdown table.
 //!
 //! `cargo run --release -p bimscan-pipe-extractor --bin bench_pipes -- [--points N]... [--pipeline NAME] [-p k=v]`
+//!
+//! With `--input FILE [--out DIR]` it runs on that cloud instead (a real scan) and keeps the
+//! outputs (pipes.json, pipes.ifc, report.html, ...) in DIR.
 
 use bimscan_maps::cloud::io::ply::{write_ply, PlyWriteOptions};
 use bimscan_maps::cloud::PointCloud;
@@ -93,25 +96,74 @@ fn generate(n: usize) -> Vec<Point3<f32>> {
 }
 
 fn main() -> anyhow::Result<()> {
-    let mut args = std::env::args().skip(1);
     let (mut sizes, mut pipeline, mut overrides) =
         (Vec::new(), "plant_piping".to_string(), Vec::new());
-    while let Some(a) = args.next() {
-        let mut val = || {
-            args.next()
-                .ok_or_else(|| anyhow::anyhow!("{a} needs a value"))
-        };
-        match a.as_str() {
+    let (mut input, mut keep): (Option<std::path::PathBuf>, Option<std::path::PathBuf>) =
+        (None, None);
+    bimscan_pipe_extractor::cli::for_each_flag(|flag, val| {
+        match flag {
             "--points" => sizes.push(val()?.parse::<usize>()?),
             "--pipeline" => pipeline = val()?,
             "-p" => overrides.push(val()?),
-            other => anyhow::bail!("unknown argument {other}"),
+            "--input" => input = Some(val()?.into()),
+            "--out" => keep = Some(val()?.into()),
+            _ => return Ok(false),
         }
-    }
+        Ok(true)
+    })?;
     if sizes.is_empty() {
         sizes = vec![1_000_000, 20_000_000, 89_000_000];
     }
     let (_, p) = load_pipeline(&pipeline, &overrides)?;
+    if let Some(input) = input {
+        let out_dir = keep.unwrap_or_else(|| std::env::temp_dir().join("bench_pipes_input"));
+        let cpu = cpu_seconds();
+        let t = std::time::Instant::now();
+        let out = run(
+            &p,
+            &RunOptions {
+                input: input.clone(),
+                out_dir: out_dir.clone(),
+                from: None,
+                to: None,
+                progress: false,
+                report: true,
+            },
+        )?;
+        println!(
+            "\n### {}: {} points, pipeline {pipeline}: {:.2} s end to end, peak RSS {:.0} MB, {}",
+            input.display(),
+            out.points_read,
+            t.elapsed().as_secs_f64(),
+            peak_rss_mb(),
+            cpu_since(cpu)
+        );
+        print_run(&out);
+        for pp in &out.network.pipes {
+            println!(
+                "pipe {}: r {:.1} mm ({}), length {:.2} m, {} inliers, rms {:.1} mm, {:?} -> {:?}",
+                pp.id,
+                pp.radius * 1e3,
+                pp.nominal.as_deref().unwrap_or("-"),
+                pp.length(),
+                pp.inliers,
+                pp.rms_mm,
+                pp.start.map(|v| (v * 1e3).round() / 1e3),
+                pp.end.map(|v| (v * 1e3).round() / 1e3)
+            );
+        }
+        for e in &out.network.elbows {
+            println!(
+                "elbow {}: pipes {:?}, {:.1} deg, corner {:?}",
+                e.id,
+                e.pipes,
+                e.angle_deg,
+                e.corner.map(|v| (v * 1e3).round() / 1e3)
+            );
+        }
+        println!("outputs in {}", out_dir.display());
+        return Ok(());
+    }
     for n in sizes {
         let dir = std::env::temp_dir().join(format!("bench_pipes_{}_{n}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
@@ -120,6 +172,7 @@ fn main() -> anyhow::Result<()> {
             let cloud = PointCloud::from_points(generate(n));
             write_ply(&ply, &cloud, &PlyWriteOptions::default())?;
         }
+        let cpu = cpu_seconds();
         let t = std::time::Instant::now();
         let out = run(
             &p,
@@ -134,20 +187,70 @@ fn main() -> anyhow::Result<()> {
         )?;
         let total = t.elapsed().as_secs_f64();
         println!(
-            "\n### {n} points, pipeline {pipeline}: {total:.1} s end to end, peak RSS {:.0} MB",
-            peak_rss_mb()
+            "\n### {n} points, pipeline {pipeline}: {total:.1} s end to end, peak RSS {:.0} MB, {}",
+            peak_rss_mb(),
+            cpu_since(cpu)
         );
-        println!(
-            "{} pipes, {} elbows; {} points after LoD\n",
-            out.network.pipes.len(),
-            out.network.elbows.len(),
-            out.stats.after_lod
-        );
-        println!("| stage | seconds | peak RSS so far (MB) |\n|---|---|---|");
-        for s in &out.timings {
-            println!("| {} | {:.2} | {:.0} |", s.stage, s.seconds, s.peak_rss_mb);
-        }
+        print_run(&out);
         std::fs::remove_dir_all(&dir)?;
     }
     Ok(())
+}
+
+/// Process CPU seconds so far (user, sys; /proc/self/stat, USER_HZ = 100).
+fn cpu_seconds() -> (f64, f64) {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command name (which may hold spaces) start after the last ')'.
+    let rest: Vec<String> = stat
+        .rsplit_once(')')
+        .map(|(_, r)| r.split_whitespace().map(str::to_owned).collect())
+        .unwrap_or_default();
+    let field = |k: usize| {
+        rest.get(k)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+            / 100.0
+    };
+    (field(11), field(12))
+}
+
+/// CPU time spent since `before` (from [`cpu_seconds`]) and the load average now.
+fn cpu_since(before: (f64, f64)) -> String {
+    let now = cpu_seconds();
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let load: Vec<&str> = load.split_whitespace().take(3).collect();
+    format!(
+        "CPU user {:.1} s + sys {:.1} s during the run, load average {}",
+        now.0 - before.0,
+        now.1 - before.1,
+        load.join(" ")
+    )
+}
+
+fn print_run(out: &bimscan_pipe_extractor::run::RunOutput) {
+    println!(
+        "{} pipes, {} elbows; {} points read, {} after LoD\n",
+        out.network.pipes.len(),
+        out.network.elbows.len(),
+        out.points_read,
+        out.stats.after_lod
+    );
+    println!("| stage | seconds | peak RSS so far (MB) |\n|---|---|---|");
+    for s in &out.timings {
+        println!("| {} | {:.2} | {:.0} |", s.stage, s.seconds, s.peak_rss_mb);
+    }
+    let st = &out.stats;
+    println!(
+        "\nInside the per-tile stage (seconds summed over tiles, which run in parallel): \
+         LoD {:.2}, filtering {:.2}, k-NN + normals {:.2}, region growing {:.2}, \
+         RANSAC + ScanToGeometry {:.2}; {} segments, {} sent to RANSAC, {} cylinders.",
+        st.lod_s,
+        st.filtering_s,
+        st.normals_s,
+        st.segmentation_s,
+        st.cylinders_s,
+        st.segments,
+        st.curved_segments,
+        st.cylinders
+    );
 }

@@ -89,7 +89,8 @@ fn main() -> anyhow::Result<()> {
     if p.output.is_empty() {
         println!("{text}");
     } else {
-        std::fs::write(&p.output, text).map_err(|e| anyhow::anyhow!("writing {}: {e}", p.output))?;
+        std::fs::write(&p.output, text)
+            .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.output))?;
     }
     if !resp.success {
         std::process::exit(1);

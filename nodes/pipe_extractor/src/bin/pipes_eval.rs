@@ -1,5 +1,5 @@
 //! Known-answer evaluation from the command line (release builds, for tuning and figures):
-//! `pipes_eval [--sigma 0.002] [--step 0.0025] [--pipeline default] [-p k=v ...] [--out DIR]`
+//! `pipes_eval [--sigma 0.002] [--step 0.0025] [--seed 1] [--pipeline default] [-p k=v ...] [--out DIR]`
 //! prints the score as JSON.
 
 use bimscan_pipe_extractor::config::load_pipeline;
@@ -8,7 +8,7 @@ use bimscan_pipe_extractor::score::explain;
 use bimscan_pipe_extractor::sim::{ScanSettings, Scene};
 
 fn main() -> anyhow::Result<()> {
-    let mut args = std::env::args().skip(1);
+    let mut seed = 1u64;
     let (mut sigma, mut step, mut pipeline, mut overrides, mut out) = (
         0.002,
         0.0025,
@@ -16,26 +16,25 @@ fn main() -> anyhow::Result<()> {
         Vec::new(),
         std::env::temp_dir().join("pipes_eval"),
     );
-    while let Some(a) = args.next() {
-        let mut val = || {
-            args.next()
-                .ok_or_else(|| anyhow::anyhow!("{a} needs a value"))
-        };
-        match a.as_str() {
+    bimscan_pipe_extractor::cli::for_each_flag(|flag, val| {
+        match flag {
             "--sigma" => sigma = val()?.parse()?,
             "--step" => step = val()?.parse()?,
+            "--seed" => seed = val()?.parse()?,
             "--pipeline" => pipeline = val()?,
             "-p" => overrides.push(val()?),
             "--out" => out = val()?.into(),
-            other => anyhow::bail!("unknown argument {other}"),
+            _ => return Ok(false),
         }
-    }
+        Ok(true)
+    })?;
     let (_, p) = load_pipeline(&pipeline, &overrides)?;
     let scene = Scene::plant_room();
     let settings = ScanSettings {
         stations: Scene::plant_room_stations(),
         angular_step: step,
         sigma,
+        seed,
         ..Default::default()
     };
     let t = std::time::Instant::now();
@@ -48,6 +47,21 @@ fn main() -> anyhow::Result<()> {
     for s in &ev.output.timings {
         eprintln!("  {:<70} {:>8.3} s", s.stage, s.seconds);
     }
+    let st = &ev.output.stats;
+    eprintln!(
+        "  inside the tiles (seconds summed over tiles): LoD {:.2}, filtering {:.2}, normals {:.2}, \
+         region growing {:.2}, RANSAC + ScanToGeometry {:.2}; {} points after LoD, {} segments, \
+         {} to RANSAC, {} cylinders",
+        st.lod_s,
+        st.filtering_s,
+        st.normals_s,
+        st.segmentation_s,
+        st.cylinders_s,
+        st.after_lod,
+        st.segments,
+        st.curved_segments,
+        st.cylinders
+    );
     for id in &ev.score.false_positives {
         if let Some(pipe) = ev.output.network.pipes.iter().find(|p| p.id == *id) {
             eprintln!("false positive: {}", explain(pipe, &scene));
