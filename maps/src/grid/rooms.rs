@@ -25,6 +25,7 @@ pub enum Connectivity {
 }
 
 impl Connectivity {
+    #[cfg(test)]
     fn offsets(self) -> &'static [(isize, isize)] {
         match self {
             Connectivity::Four => &[(1, 0), (-1, 0), (0, 1), (0, -1)],
@@ -56,32 +57,80 @@ pub struct Components {
 }
 
 /// Labels the connected regions of set cells, in row-major order of their first cell.
+///
+/// Two passes over runs of set cells (a run is a maximal horizontal stretch): each run is
+/// joined (union-find) with the runs of the row above it touches, then the roots are
+/// numbered in the order their first run appears, so the labels are those a flood fill in
+/// row-major order would give, at a fraction of its cost.
 pub fn label_components(mask: &Mask, connectivity: Connectivity) -> Components {
     let (w, h) = (mask.width, mask.height);
     let mut labels = vec![0u32; w * h];
-    let mut count = 0u32;
-    let mut stack = Vec::new();
-    for start in 0..w * h {
-        if !mask.data[start] || labels[start] != 0 {
-            continue;
+    // Runs as (row, first col, end col exclusive), in row-major order.
+    let mut runs: Vec<(u32, u32, u32)> = Vec::new();
+    // Index of the first run of each row (and one past the last row).
+    let mut row_start = Vec::with_capacity(h + 1);
+    for r in 0..h {
+        row_start.push(runs.len());
+        let row = &mask.data[r * w..(r + 1) * w];
+        let mut c = 0;
+        while c < w {
+            if !row[c] {
+                c += 1;
+                continue;
+            }
+            let start = c;
+            while c < w && row[c] {
+                c += 1;
+            }
+            runs.push((r as u32, start as u32, c as u32));
         }
-        count += 1;
-        labels[start] = count;
-        stack.push(start);
-        while let Some(i) = stack.pop() {
-            let (c, r) = ((i % w) as isize, (i / w) as isize);
-            for &(dc, dr) in connectivity.offsets() {
-                let (nc, nr) = (c + dc, r + dr);
-                if nc < 0 || nr < 0 || nc >= w as isize || nr >= h as isize {
-                    continue;
+    }
+    row_start.push(runs.len());
+    let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
+    fn find(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            let up = parent[parent[x as usize] as usize];
+            parent[x as usize] = up;
+            x = up;
+        }
+        x
+    }
+    // Corner neighbours widen the overlap test by one cell.
+    let reach = u32::from(connectivity == Connectivity::Eight);
+    for r in 1..h {
+        let (above, here) = (
+            row_start[r - 1]..row_start[r],
+            row_start[r]..row_start[r + 1],
+        );
+        let mut k = above.start;
+        for i in here {
+            let (_, a, b) = runs[i];
+            // Runs above ending before this one starts (widened) can touch no later run.
+            while k < above.end && runs[k].2 + reach <= a {
+                k += 1;
+            }
+            let mut m = k;
+            while m < above.end && runs[m].1 < b + reach {
+                let (x, y) = (find(&mut parent, i as u32), find(&mut parent, m as u32));
+                if x != y {
+                    // The earlier run stays the root, so a root is its component's first run.
+                    let (lo, hi) = (x.min(y), x.max(y));
+                    parent[hi as usize] = lo;
                 }
-                let j = nr as usize * w + nc as usize;
-                if mask.data[j] && labels[j] == 0 {
-                    labels[j] = count;
-                    stack.push(j);
-                }
+                m += 1;
             }
         }
+    }
+    let mut label_of_root = vec![0u32; runs.len()];
+    let mut count = 0u32;
+    for (i, &(r, a, b)) in runs.iter().enumerate() {
+        let root = find(&mut parent, i as u32) as usize;
+        if label_of_root[root] == 0 {
+            count += 1;
+            label_of_root[root] = count;
+        }
+        let base = r as usize * w;
+        labels[base + a as usize..base + b as usize].fill(label_of_root[root]);
     }
     Components {
         width: w,
@@ -382,7 +431,8 @@ mod tests {
         let mut g = OccupancyGrid::filled(geometry, UNKNOWN);
         for r in 5..75 {
             for c in 5..135 {
-                let wall = r < 10 || r >= 70 || c < 10 || c >= 130 || (65..70).contains(&c);
+                let wall =
+                    !(10..70).contains(&r) || !(10..130).contains(&c) || (65..70).contains(&c);
                 g.set(c, r, if wall { OCCUPIED } else { FREE });
             }
         }
@@ -405,6 +455,50 @@ mod tests {
         let eight = label_components(&m, Connectivity::Eight);
         assert_eq!(eight.count, 2);
         assert_eq!(eight.labels[0], eight.labels[5]);
+    }
+
+    #[test]
+    fn run_labelling_matches_a_flood_fill_in_row_major_order() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        for case in 0..60 {
+            let (w, h) = (1 + case % 17, 1 + (case * 7) % 23);
+            let mut m = Mask::new(w, h);
+            for v in m.data.iter_mut() {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                *v = seed % 100 < 55;
+            }
+            for conn in [Connectivity::Four, Connectivity::Eight] {
+                // Reference: flood fill from each unlabelled set cell in row-major order.
+                let mut want = vec![0u32; w * h];
+                let mut n = 0;
+                for s in 0..w * h {
+                    if !m.data[s] || want[s] != 0 {
+                        continue;
+                    }
+                    n += 1;
+                    want[s] = n;
+                    let mut stack = vec![s];
+                    while let Some(i) = stack.pop() {
+                        let (c, r) = ((i % w) as isize, (i / w) as isize);
+                        for &(dc, dr) in conn.offsets() {
+                            let (nc, nr) = (c + dc, r + dr);
+                            if m.get_or_unset(nc, nr) {
+                                let j = nr as usize * w + nc as usize;
+                                if want[j] == 0 {
+                                    want[j] = n;
+                                    stack.push(j);
+                                }
+                            }
+                        }
+                    }
+                }
+                let got = label_components(&m, conn);
+                assert_eq!(got.count, n, "{w}x{h} {conn:?}");
+                assert_eq!(got.labels, want, "{w}x{h} {conn:?}");
+            }
+        }
     }
 
     #[test]

@@ -1,10 +1,10 @@
 //! Where the robot can be: clearance, reachability from the start, footprint checks and
 //! the candidate stations.
 
-use std::collections::VecDeque;
+use rayon::prelude::*;
 
 use bimscan_maps::grid::morphology::{distance_transform, Mask};
-use bimscan_maps::grid::rooms::RoomMap;
+use bimscan_maps::grid::rooms::{label_components, Components, Connectivity, RoomMap};
 use bimscan_maps::grid::GridGeometry;
 
 use crate::error::PlanError;
@@ -42,6 +42,15 @@ pub fn reachability(
     let clearance = distance_transform(blocked);
     let need = (robot.inscribed_radius_m() / geometry.resolution) as f32;
     let drivable = |i: usize| clearance[i] >= need;
+    // The drivable regions, 8-connected (the robot's centre moves diagonally too).
+    let regions = label_components(
+        &Mask {
+            width: w,
+            height: h,
+            data: clearance.par_iter().map(|&c| c >= need).collect(),
+        },
+        Connectivity::Eight,
+    );
     let start_cell = match start {
         Some([x, y]) => {
             let (c, r) = geometry.cell_of(x, y).ok_or_else(|| PlanError::Start {
@@ -82,42 +91,20 @@ pub fn reachability(
                 (b.1, b.2)
             }
         }
-        None => largest_region_start(&clearance, need, w, h).ok_or_else(|| {
+        None => largest_region_start(&regions, &clearance).ok_or_else(|| {
             PlanError::Map(format!(
                 "no free area where the robot (inscribed radius {:.2} m) fits",
                 robot.inscribed_radius_m()
             ))
         })?,
     };
-    // Flood the drivable cells from the start, 8-connected.
-    let mut reachable = Mask::new(w, h);
-    let mut queue = VecDeque::new();
-    let s = start_cell.1 * w + start_cell.0;
-    reachable.data[s] = true;
-    queue.push_back(s);
-    while let Some(i) = queue.pop_front() {
-        let (c, r) = ((i % w) as isize, (i / w) as isize);
-        for (dc, dr) in [
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ] {
-            let (nc, nr) = (c + dc, r + dr);
-            if nc < 0 || nr < 0 || nc >= w as isize || nr >= h as isize {
-                continue;
-            }
-            let j = nr as usize * w + nc as usize;
-            if !reachable.data[j] && drivable(j) {
-                reachable.data[j] = true;
-                queue.push_back(j);
-            }
-        }
-    }
+    // The region of the start.
+    let label = regions.labels[start_cell.1 * w + start_cell.0];
+    let reachable = Mask {
+        width: w,
+        height: h,
+        data: regions.labels.par_iter().map(|&l| l == label).collect(),
+    };
     Ok(Reach {
         clearance,
         reachable,
@@ -125,56 +112,29 @@ pub fn reachability(
     })
 }
 
-/// The cell of largest clearance in the largest drivable 8-connected region.
-fn largest_region_start(
-    clearance: &[f32],
-    need: f32,
-    w: usize,
-    h: usize,
-) -> Option<(usize, usize)> {
-    let mut seen = vec![false; w * h];
-    let mut best: Option<(usize, usize, f32)> = None; // (size, cell, clearance at cell)
-    let mut stack = Vec::new();
-    for s in 0..w * h {
-        if seen[s] || clearance[s] < need {
+/// The cell of largest clearance in the largest of the drivable `regions` (the first such
+/// cell in row-major order, and the first region of that size).
+fn largest_region_start(regions: &Components, clearance: &[f32]) -> Option<(usize, usize)> {
+    let n = regions.count as usize;
+    let mut size = vec![0usize; n + 1];
+    // Per region: (clearance, cell) of its first cell of largest clearance.
+    let mut top: Vec<Option<(f32, usize)>> = vec![None; n + 1];
+    for (i, &l) in regions.labels.iter().enumerate() {
+        if l == 0 {
             continue;
         }
-        seen[s] = true;
-        stack.push(s);
-        let (mut size, mut top, mut top_c) = (0usize, s, clearance[s]);
-        while let Some(i) = stack.pop() {
-            size += 1;
-            if clearance[i] > top_c {
-                top = i;
-                top_c = clearance[i];
-            }
-            let (c, r) = ((i % w) as isize, (i / w) as isize);
-            for (dc, dr) in [
-                (1, 0),
-                (-1, 0),
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (1, -1),
-                (-1, 1),
-                (-1, -1),
-            ] {
-                let (nc, nr) = (c + dc, r + dr);
-                if nc < 0 || nr < 0 || nc >= w as isize || nr >= h as isize {
-                    continue;
-                }
-                let j = nr as usize * w + nc as usize;
-                if !seen[j] && clearance[j] >= need {
-                    seen[j] = true;
-                    stack.push(j);
-                }
-            }
-        }
-        if best.is_none_or(|b| size > b.0) {
-            best = Some((size, top, top_c));
+        size[l as usize] += 1;
+        let t = &mut top[l as usize];
+        if t.is_none_or(|t| clearance[i] > t.0) {
+            *t = Some((clearance[i], i));
         }
     }
-    best.map(|b| (b.1 % w, b.1 / w))
+    let best = (1..=n).fold(None, |b: Option<usize>, l| match b {
+        Some(b) if size[b] >= size[l] => Some(b),
+        _ => Some(l),
+    })?;
+    let (_, i) = top[best]?;
+    Some((i % regions.width, i / regions.width))
 }
 
 /// Cell offsets covered by the footprint rectangle at each of [`STATION_YAWS`].

@@ -262,6 +262,8 @@ const TILE: usize = 8;
 /// grid, so a ray's single steps need no bounds checks.
 struct SkipTable {
     code: Vec<u8>,
+    /// The target id of each [`TARGET`] cell, in the same layout.
+    target: Vec<u32>,
     /// Grid size without the ring.
     width: usize,
     height: usize,
@@ -280,16 +282,20 @@ impl SkipTable {
         let tiles_x = (w + 2).div_ceil(TILE);
         let tiles_y = (h + 2).div_ceil(TILE);
         let mut code = vec![STOP; tiles_x * tiles_y * TILE * TILE];
+        let mut ids = vec![NO_TARGET; code.len()];
         let mut t = Self {
             code: Vec::new(),
+            target: Vec::new(),
             width: w,
             height: h,
             tiles_x,
         };
         // One band of tile rows per task.
-        code.par_chunks_mut(tiles_x * TILE * TILE)
+        let band_len = tiles_x * TILE * TILE;
+        code.par_chunks_mut(band_len)
+            .zip(ids.par_chunks_mut(band_len))
             .enumerate()
-            .for_each(|(ty, band)| {
+            .for_each(|(ty, (band, band_ids))| {
                 for pr in ty * TILE..(ty + 1) * TILE {
                     if pr == 0 || pr > h {
                         continue;
@@ -297,20 +303,22 @@ impl SkipTable {
                     let r = pr - 1;
                     for c in 0..w {
                         let i = r * w + c;
-                        let v = if blocked.data[i] {
+                        let id = targets.id_of_cell[i];
+                        let at = t.index(c + 1, pr) - ty * band_len;
+                        band[at] = if blocked.data[i] {
                             STOP
-                        } else if targets.id_of_cell[i] != NO_TARGET
-                            && targets.is_wall(targets.id_of_cell[i])
-                        {
+                        } else if id != NO_TARGET && targets.is_wall(id) {
+                            band_ids[at] = id;
                             TARGET
                         } else {
-                            (clearance[i] - 2.5).floor().clamp(0.0, f32::from(MAX_JUMP)) as u8
+                            // Truncation of a non-negative value is its floor.
+                            (clearance[i] - 2.5).clamp(0.0, f32::from(MAX_JUMP)) as u8
                         };
-                        band[t.index(c + 1, pr) - ty * tiles_x * TILE * TILE] = v;
                     }
                 }
             });
         t.code = code;
+        t.target = ids;
         t
     }
 
@@ -323,7 +331,7 @@ impl SkipTable {
     /// Walks from the centre of cell (`c`, `r`) along the unit direction `u` for `length`
     /// cells (Amanatides-Woo, x first on ties so the cells form a 4-connected chain, as
     /// [`GridRay`] does), jumping where the table allows, and calls `target` with every
-    /// wall target cell entered. Returns the distance at which a blocking cell (or the edge
+    /// wall target cell entered (column, row, target id). Returns the distance at which a blocking cell (or the edge
     /// of the grid) was entered, or `None` when the ray got to `length` unblocked.
     #[inline]
     fn walk(
@@ -332,7 +340,7 @@ impl SkipTable {
         r: usize,
         u: [f64; 2],
         length: f64,
-        mut target: impl FnMut(usize, usize),
+        mut target: impl FnMut(usize, usize, u32),
     ) -> Option<f64> {
         let o = [c as f64 + 1.5, r as f64 + 1.5];
         let (mut col, mut row) = (c as i64 + 1, r as i64 + 1);
@@ -341,43 +349,49 @@ impl SkipTable {
         let mut entry = 0.0;
         let (pw, ph) = (self.width as i64 + 2, self.height as i64 + 2);
         loop {
-            let code = self.code[self.index(col as usize, row as usize)];
+            let i = self.index(col as usize, row as usize);
+            let code = self.code[i];
             if code == STOP {
                 return Some(entry);
             }
             if code == TARGET {
-                target(col as usize - 1, row as usize - 1);
+                target(col as usize - 1, row as usize - 1, self.target[i]);
             } else if code > 0 {
                 let t = entry + f64::from(code);
                 if t > length {
                     return None;
                 }
                 let p = [o[0] + t * u[0], o[1] + t * u[1]];
-                col = p[0].floor() as i64;
-                row = p[1].floor() as i64;
-                if col < 0 || row < 0 || col >= pw || row >= ph {
+                if p[0] < 0.0 || p[1] < 0.0 {
                     return Some(t);
                 }
-                tx = t + axis_crossing(p[0], col, u[0]).1;
-                ty = t + axis_crossing(p[1], row, u[1]).1;
+                // Truncation is the floor here (p ≥ 0), without a libm call.
+                col = p[0] as i64;
+                row = p[1] as i64;
+                if col >= pw || row >= ph {
+                    return Some(t);
+                }
+                let cross = |pos: f64, cell: i64, step: i64, delta: f64| match step {
+                    1 => t + ((cell + 1) as f64 - pos) * delta,
+                    -1 => t + (pos - cell as f64) * delta,
+                    _ => f64::INFINITY,
+                };
+                tx = cross(p[0], col, sx, dx);
+                ty = cross(p[1], row, sy, dy);
                 entry = t;
                 continue;
             }
-            if tx <= ty {
-                if tx > length {
-                    return None;
-                }
-                col += sx;
-                entry = tx;
-                tx += dx;
-            } else {
-                if ty > length {
-                    return None;
-                }
-                row += sy;
-                entry = ty;
-                ty += dy;
+            // Branch-free step (which axis comes next is a coin toss on diagonal rays).
+            let x_first = tx <= ty;
+            let next = if x_first { tx } else { ty };
+            if next > length {
+                return None;
             }
+            entry = next;
+            col += if x_first { sx } else { 0 };
+            row += if x_first { 0 } else { sy };
+            tx += if x_first { dx } else { 0.0 };
+            ty += if x_first { 0.0 } else { dy };
         }
     }
 }
@@ -500,7 +514,7 @@ fn see_floor(
             }
             let (dx, dy) = (dc as f64, dr as f64);
             let d = dx.hypot(dy);
-            if skip.walk(c, r, [dx / d, dy / d], d, |_, _| {}).is_none() {
+            if skip.walk(c, r, [dx / d, dy / d], d, |_, _, _| {}).is_none() {
                 s.list.push(id);
             }
         }
@@ -516,15 +530,13 @@ fn see_walls(
     limits: &SightLimits,
     s: &mut Scratch,
 ) {
-    let w = skip.width;
     let reach = limits.reach_cells + 1.0;
     // One ray: walk to the first blocking cell or the reach; returns the length walked.
     let cast = |angle: f64, s: &mut Scratch| -> f64 {
         let (sin, cos) = angle.sin_cos();
         let seen = &mut s.seen;
         let list = &mut s.list;
-        skip.walk(c, r, [cos, sin], reach, |tc, tr| {
-            let id = targets.id_of_cell[tr * w + tc];
+        skip.walk(c, r, [cos, sin], reach, |tc, tr, id| {
             if seen[id as usize / 64] & (1 << (id % 64)) != 0 {
                 return;
             }
