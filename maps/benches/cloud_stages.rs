@@ -2,8 +2,12 @@
 //!
 //! `cargo bench -p bimscan-maps --bench cloud_stages -- [N ...] [--write-dir DIR]`
 //! (default N = 1000000 10000000). With `--write-dir`, each scene is also written there as
-//! `scene_<N>.ply` and `scene_<N>.pcd` for the peer scripts in `maps/bench_peers/`.
-//! Prints one JSON line per stage: {"n", "stage", "seconds", "peak_rss_mb", "out"}.
+//! `scene_<N>.ply` and `scene_<N>.pcd` for the peer scripts in `maps/bench_peers/`, and the
+//! stage outputs (`bimscan_sor_kept.u32`, `bimscan_normals.f32`, `bimscan_rg_labels.i32`,
+//! `bimscan_knn16_every100.i32`) that `bench_peers/compare.py` checks against PCL and Open3D.
+//! Prints one JSON line per stage: {"n", "stage", "seconds", "cpu_s", "peak_rss_mb", "out"}.
+//! Like PCL's, every k-NN stage builds its own index inside its time (`kdtree_build` alone is
+//! also reported).
 
 use bimscan_maps::cloud::filters::{statistical_outliers, StatisticalParams};
 use bimscan_maps::cloud::io::pcd::{write_pcd, PcdEncoding};
@@ -90,17 +94,46 @@ fn reset_peak() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
+/// Process CPU time (user + system, all threads) from /proc/self/stat, seconds.
+fn cpu_s() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let fields: Vec<&str> = stat
+        .rsplit(')')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .collect();
+    let tick = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    (tick(11) + tick(12)) / 100.0
+}
+
 fn stage<T>(n: usize, name: &str, f: impl FnOnce() -> T, out: impl Fn(&T) -> String) -> T {
     reset_peak();
     let t = Instant::now();
+    let c = cpu_s();
     let v = f();
     let s = t.elapsed().as_secs_f64();
     println!(
-        "{{\"n\": {n}, \"stage\": \"{name}\", \"seconds\": {s:.3}, \"peak_rss_mb\": {:.0}, \"out\": \"{}\"}}",
+        "{{\"n\": {n}, \"stage\": \"{name}\", \"seconds\": {s:.3}, \"cpu_s\": {:.2}, \"peak_rss_mb\": {:.0}, \"out\": \"{}\"}}",
+        cpu_s() - c,
         peak_rss_mb(),
         out(&v)
     );
     v
+}
+
+/// Writes plain little-endian values for the comparison script.
+fn dump<T: Copy>(dir: &std::path::Path, name: &str, values: &[T], bytes: impl Fn(T) -> [u8; 4]) {
+    let mut buf = Vec::with_capacity(values.len() * 4);
+    for v in values {
+        buf.extend_from_slice(&bytes(*v));
+    }
+    std::fs::write(dir.join(format!("bimscan_{name}")), buf).expect("dump");
 }
 
 fn main() {
@@ -193,10 +226,12 @@ fn main() {
             || KnnIndex::build(&cloud.points).expect("index"),
             |i| format!("{} points", i.len()),
         );
-        stage(
+        drop(index);
+        let sor = stage(
             n,
             "sor_k16",
             || {
+                let index = KnnIndex::build(&cloud.points).expect("index");
                 statistical_outliers(
                     &cloud.points,
                     &index,
@@ -209,11 +244,12 @@ fn main() {
             },
             |m| format!("{} removed", m.removed),
         );
-        let normals = stage(
+        let (normals, index) = stage(
             n,
             "normals_k16",
             || {
-                estimate_normals(
+                let index = KnnIndex::build(&cloud.points).expect("index");
+                let normals = estimate_normals(
                     &cloud.points,
                     &index,
                     &NormalParams {
@@ -221,11 +257,35 @@ fn main() {
                         ..Default::default()
                     },
                 )
-                .expect("normals")
+                .expect("normals");
+                (normals, index)
             },
-            |m| format!("{} valid", m.valid_count()),
+            |m| format!("{} valid", m.0.valid_count()),
         );
-        stage(
+        if let Some(dir) = &write_dir {
+            // Not timed: the outputs the comparison script checks.
+            let kept: Vec<u32> = (0..n as u32).filter(|&i| sor.keep[i as usize]).collect();
+            dump(dir, "sor_kept.u32", &kept, u32::to_le_bytes);
+            let nc: Vec<f32> = normals
+                .normals
+                .iter()
+                .zip(&normals.curvature)
+                .flat_map(|(m, c)| [m.x, m.y, m.z, *c])
+                .collect();
+            dump(dir, "normals.f32", &nc, f32::to_le_bytes);
+            let knn: Vec<u32> = (0..n)
+                .step_by(100)
+                .flat_map(|i| {
+                    index
+                        .nearest(&cloud.points[i], 16)
+                        .into_iter()
+                        .map(|nb| nb.index)
+                })
+                .collect();
+            dump(dir, "knn16_every100.i32", &knn, u32::to_le_bytes);
+        }
+        drop((sor, index));
+        let seg = stage(
             n,
             "region_growing_k16",
             || {
@@ -236,10 +296,14 @@ fn main() {
                     min_size: 50,
                     ..Default::default()
                 };
+                let index = KnnIndex::build(&cloud.points).expect("index");
                 region_growing(&cloud.points, &normals, &index, &p).expect("rg")
             },
             |s| format!("{} segments", s.segments.len()),
         );
+        if let Some(dir) = &write_dir {
+            dump(dir, "rg_labels.i32", &seg.labels, i32::to_le_bytes);
+        }
     }
     let _ = std::fs::remove_dir_all(&tmp);
 }

@@ -63,16 +63,13 @@ pub fn statistical_outliers(
     if points.len() < 2 {
         return Ok(FilterMask::from_keep(vec![true; points.len()]));
     }
-    let mean_dist: Vec<f32> = points
-        .par_iter()
-        .map(|p| {
-            let nn = index.nearest(p, params.k + 1);
-            // The first neighbour is the point itself (distance 0); duplicates count as neighbours.
-            let rest = &nn[1..];
-            rest.iter().map(|n| n.sq_dist.sqrt() as f64).sum::<f64>() as f32
-                / rest.len().max(1) as f32
-        })
-        .collect();
+    // Mean distance per point in the index's internal order (statistics do not depend on the
+    // order; the mask is put back in cloud order at the end).
+    let mean_dist: Vec<f32> = index.map_self_nearest(params.k + 1, None, |_, hits| {
+        // The first neighbour is the point itself (distance 0); duplicates count as neighbours.
+        let rest = &hits[1.min(hits.len())..];
+        rest.iter().map(|h| h.0.sqrt() as f64).sum::<f64>() as f32 / rest.len().max(1) as f32
+    });
     let n = mean_dist.len() as f64;
     let (s, ss) = mean_dist
         .par_iter()
@@ -81,9 +78,8 @@ pub fn statistical_outliers(
     let mean = s / n;
     let std = ((ss - s * s / n) / (n - 1.0)).max(0.0).sqrt();
     let limit = (mean + params.std_mul as f64 * std) as f32;
-    Ok(FilterMask::from_keep(
-        mean_dist.par_iter().map(|&d| d <= limit).collect(),
-    ))
+    let keep: Vec<bool> = mean_dist.par_iter().map(|&d| d <= limit).collect();
+    Ok(FilterMask::from_keep(index.to_cloud_order(&keep)))
 }
 
 /// Radius outlier removal: keep points with at least `min_neighbours` other points within
@@ -102,11 +98,10 @@ pub fn radius_outliers(
     }
     index.check_built_over(points)?;
     // Asking for min_neighbours + 1 nearest within the radius is enough to decide.
-    let keep = points
-        .par_iter()
-        .map(|p| index.nearest_within(p, min_neighbours + 1, radius).len() > min_neighbours)
-        .collect();
-    Ok(FilterMask::from_keep(keep))
+    let keep: Vec<bool> = index.map_self_nearest(min_neighbours + 1, Some(radius), |_, hits| {
+        hits.len() > min_neighbours
+    });
+    Ok(FilterMask::from_keep(index.to_cloud_order(&keep)))
 }
 
 /// Keeps the points inside `aabb` (inner box, `keep_inside`) or outside it (outer box).

@@ -1,7 +1,27 @@
-//! k-nearest-neighbour and radius queries over a cloud: a thin wrapper over kiddo's
-//! immutable k-d tree with `u32` point indices and squared Euclidean distances.
+//! k-nearest-neighbour and radius queries over a cloud: kiddo's immutable k-d tree with `u32`
+//! point indices and squared Euclidean distances, arranged for scans of buildings.
+//!
+//! Two things make kiddo slow on such scans and both are fixed here, outside kiddo:
+//!
+//! * kiddo splits on x, y, z in turn. A floor, a ceiling or a wall parallel to an axis has
+//!   (almost) no extent along that axis, so one split in three does not divide it and every
+//!   query descends both sides there: on a 1 M-point room that made a k=16 query 2x slower. The
+//!   tree is therefore built over the points turned by a fixed rotation ([`ROTATION`]) whose
+//!   three axes are each at least 26° from every axis, face diagonal and body diagonal of the
+//!   cloud's frame, so no axis-aligned or 45° plane is perpendicular to a split axis.
+//!   Distances are invariant under rotation; every reported distance is recomputed from the
+//!   original coordinates (one extra neighbour is fetched so that rotation rounding cannot
+//!   change which `k` are reported).
+//! * Queries in the cloud's own order jump around the tree. The points are sorted along a
+//!   Morton (Z-order) curve before the tree is built, and whole-cloud passes
+//!   ([`KnnIndex::for_each_self_nearest`], [`KnnIndex::self_table`], normals, outlier filters,
+//!   region growing) query in that order, in rayon chunks with one reusable buffer per chunk:
+//!   another 2x on the same room.
+//!
+//! Neighbours are always sorted by (squared distance, index), so results do not depend on the
+//! internal order and agree with a brute-force search.
 
-use super::{as_xyz_slice, CloudError, CloudResult};
+use super::{bounds_of, CloudError, CloudResult};
 use kiddo::immutable::float::kdtree::ImmutableKdTree;
 use kiddo::SquaredEuclidean;
 use nalgebra::Point3;
@@ -10,6 +30,27 @@ use std::num::NonZero;
 
 /// Bucket size of the tree's leaves: 32 balances build time and query time for 3-D scans.
 type Tree = ImmutableKdTree<f32, u32, 3, 32>;
+
+/// The rotation applied to the points the tree is built over (rows are the tree's axes).
+/// Found by a search over random rotations maximising the smallest angle between a row and
+/// the 13 directions (±1, 0)³ (axes, face and body diagonals): every row is at least 26.4° away
+/// from all of them. Orthonormal to 1e-16.
+pub const ROTATION: [[f64; 3]; 3] = [
+    [
+        -0.8924642741440825,
+        -0.27243144129093827,
+        -0.35956728045335024,
+    ],
+    [0.24721756083093954, 0.3713593758848976, -0.8949724529610843],
+    [
+        0.37734731613366074,
+        -0.8876222866391545,
+        -0.26407513943611155,
+    ],
+];
+
+/// Queries per rayon task in whole-cloud passes (consecutive along the Morton curve).
+const CHUNK: usize = 2048;
 
 /// A neighbour found by a query.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,13 +65,19 @@ pub struct Neighbour {
 #[derive(Debug, Clone)]
 pub struct KnnIndex {
     tree: Option<Tree>,
-    len: usize,
+    /// Original index of each point, in Morton order (the tree's items are positions in this).
+    order: Vec<u32>,
+    /// The points in Morton order, original coordinates.
+    sorted: Vec<Point3<f32>>,
+    /// Centre subtracted before rotating (keeps the rotated coordinates small and precise).
+    centre: [f64; 3],
 }
 
 /// The `k` nearest neighbours of many query points, flat: row `i` is
 /// `indices[i*k .. (i+1)*k]`, nearest first. A query point that is itself in the cloud finds
 /// itself first (distance 0). Rows are shorter than the requested `k` only when the cloud has
-/// fewer points; `k` here is the effective row length.
+/// fewer points; `k` here is the effective row length. Tables limited by a radius pad short
+/// rows with index `u32::MAX` and distance infinity.
 #[derive(Debug, Clone, Default)]
 pub struct KnnTable {
     /// Row length.
@@ -63,8 +110,50 @@ impl KnnTable {
     }
 }
 
+/// Spreads the low 21 bits of `v` to every third bit.
+#[inline]
+fn spread3(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | x << 32) & 0x1f00000000ffff;
+    x = (x | x << 16) & 0x1f0000ff0000ff;
+    x = (x | x << 8) & 0x100f00f00f00f00f;
+    x = (x | x << 4) & 0x10c30c30c30c30c3;
+    (x | x << 2) & 0x1249249249249249
+}
+
+/// Morton order of `points`: their indices sorted along the Z-order curve of their bounding box.
+pub fn morton_order(points: &[Point3<f32>]) -> Vec<u32> {
+    let Some(b) = bounds_of(points) else {
+        return Vec::new();
+    };
+    let lo = b.min.coords.cast::<f64>();
+    let scale = ((1u64 << 21) - 1) as f64 / (b.extent().max() as f64).max(1e-30);
+    let mut keyed: Vec<(u64, u32)> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let c = |a: usize| ((p[a] as f64 - lo[a]) * scale) as u64;
+            (
+                spread3(c(0)) | spread3(c(1)) << 1 | spread3(c(2)) << 2,
+                i as u32,
+            )
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_par_iter().map(|(_, i)| i).collect()
+}
+
+/// Writes `values[p]` to `out[order[p]]` for every `p`: the inverse of gathering by `order`.
+/// `order` must be a permutation of `0..values.len()`.
+pub(crate) fn scatter<T: Copy + Send + Sync + Default>(order: &[u32], values: &[T]) -> Vec<T> {
+    scatter_rows(order, values, 1)
+}
+
+/// Hits of one query: (exact squared distance, cloud index, internal position).
+pub type Hit = (f32, u32, u32);
+
 impl KnnIndex {
-    /// Builds the index over `points` (in parallel inside kiddo's construction).
+    /// Builds the index over `points` (Morton sort in parallel, then kiddo's construction).
     ///
     /// Fails on non-finite coordinates (drop them first: readers already do) and on clouds of
     /// more than `u32::MAX` points (tile them).
@@ -87,25 +176,51 @@ impl KnnIndex {
                 format!("point {i} is not finite ({:?})", points[i]),
             ));
         }
-        let tree = (!points.is_empty()).then(|| Tree::new_from_slice(as_xyz_slice(points)));
-        Ok(Self {
-            tree,
-            len: points.len(),
-        })
+        let centre = bounds_of(points).map_or([0.0; 3], |b| {
+            std::array::from_fn(|a| (b.min[a] as f64 + b.max[a] as f64) / 2.0)
+        });
+        let order = morton_order(points);
+        let sorted: Vec<Point3<f32>> = order.par_iter().map(|&i| points[i as usize]).collect();
+        let mut index = Self {
+            tree: None,
+            order,
+            sorted,
+            centre,
+        };
+        if !points.is_empty() {
+            let turned: Vec<[f32; 3]> = index.sorted.par_iter().map(|p| index.turn(p)).collect();
+            index.tree = Some(Tree::new_from_slice(&turned));
+        }
+        Ok(index)
+    }
+
+    /// The tree's coordinates of `p`.
+    #[inline]
+    fn turn(&self, p: &Point3<f32>) -> [f32; 3] {
+        let d = [
+            p.x as f64 - self.centre[0],
+            p.y as f64 - self.centre[1],
+            p.z as f64 - self.centre[2],
+        ];
+        ROTATION.map(|r| (r[0] * d[0] + r[1] * d[1] + r[2] * d[2]) as f32)
     }
 
     /// Number of indexed points.
     pub fn len(&self) -> usize {
-        self.len
+        self.order.len()
     }
 
     /// Fails unless the index was built over exactly as many points as `points` holds (the
     /// cheap guard against pairing an index with the wrong cloud).
     pub fn check_built_over(&self, points: &[Point3<f32>]) -> CloudResult<()> {
-        if self.len != points.len() {
+        if self.len() != points.len() {
             return Err(CloudError::param(
                 "index",
-                format!("built over {} points, cloud has {}", self.len, points.len()),
+                format!(
+                    "built over {} points, cloud has {}",
+                    self.len(),
+                    points.len()
+                ),
             ));
         }
         Ok(())
@@ -113,31 +228,72 @@ impl KnnIndex {
 
     /// True when no point is indexed.
     pub fn is_empty(&self) -> bool {
-        self.len == 0
+        self.order.is_empty()
+    }
+
+    /// The indexed points in the index's internal (Morton) order: position `p` holds point
+    /// [`KnnIndex::original_index`]`(p)` of the cloud.
+    pub fn sorted_points(&self) -> &[Point3<f32>] {
+        &self.sorted
+    }
+
+    /// Cloud index of the point at internal position `p`.
+    pub fn original_index(&self, p: usize) -> u32 {
+        self.order[p]
+    }
+
+    /// The internal order: `order()[p]` is the cloud index of internal position `p`.
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Core query: the `k` nearest of `query` within squared radius `r2`, as (exact squared
+    /// distance, internal position) sorted by (distance, cloud index), into `out`.
+    fn query_into(&self, query: &Point3<f32>, k: usize, r2: f32, out: &mut Vec<Hit>) {
+        out.clear();
+        let (Some(tree), Some(want)) = (&self.tree, NonZero::new((k + 1).min(self.len()))) else {
+            return;
+        };
+        let q = self.turn(query);
+        // Widen the radius by the rotation's rounding (a few ulps of the coordinates).
+        let r2_tree = if r2.is_finite() {
+            let r = r2.sqrt() + 1e-6 * (1.0 + q.iter().fold(0f32, |m, c| m.max(c.abs())));
+            r * r
+        } else {
+            f32::INFINITY
+        };
+        for nb in tree.nearest_n_within::<SquaredEuclidean>(&q, r2_tree, want, true) {
+            let pos = nb.item;
+            let d = (self.sorted[pos as usize] - query).norm_squared();
+            if d <= r2 {
+                out.push((d, self.order[pos as usize], pos));
+            }
+        }
+        // Rotation rounding can swap near-ties: restore the exact order (the list is nearly
+        // sorted, so this is an insertion pass), then drop the extra neighbour.
+        out.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        out.truncate(k);
+    }
+
+    fn to_neighbours(hits: &[Hit]) -> Vec<Neighbour> {
+        hits.iter()
+            .map(|&(sq_dist, index, _)| Neighbour { index, sq_dist })
+            .collect()
     }
 
     /// The `k` nearest points to `query`, nearest first (fewer when the cloud is smaller).
     pub fn nearest(&self, query: &Point3<f32>, k: usize) -> Vec<Neighbour> {
-        let (Some(tree), Some(k)) = (&self.tree, NonZero::new(k)) else {
-            return Vec::new();
-        };
-        tree.nearest_n::<SquaredEuclidean>(&[query.x, query.y, query.z], k)
-            .into_iter()
-            .map(|n| Neighbour {
-                index: n.item,
-                sq_dist: n.distance,
-            })
-            .collect()
+        let mut hits = Vec::with_capacity(k + 1);
+        self.query_into(query, k, f32::INFINITY, &mut hits);
+        Self::to_neighbours(&hits)
     }
 
     /// The nearest point to `query`, `None` for an empty index.
     pub fn nearest_one(&self, query: &Point3<f32>) -> Option<Neighbour> {
-        let tree = self.tree.as_ref()?;
-        let best = tree.nearest_one::<SquaredEuclidean>(&[query.x, query.y, query.z]);
-        Some(Neighbour {
-            index: best.item,
-            sq_dist: best.distance,
-        })
+        let mut hits = Vec::with_capacity(2);
+        self.query_into(query, 1, f32::INFINITY, &mut hits);
+        hits.first()
+            .map(|&(sq_dist, index, _)| Neighbour { index, sq_dist })
     }
 
     /// All points within `radius` of `query`, in no particular order.
@@ -145,63 +301,113 @@ impl KnnIndex {
         let Some(tree) = &self.tree else {
             return Vec::new();
         };
-        tree.within_unsorted::<SquaredEuclidean>(&[query.x, query.y, query.z], radius * radius)
+        let q = self.turn(query);
+        let r = radius + 1e-6 * (1.0 + q.iter().fold(0f32, |m, c| m.max(c.abs())));
+        let r2 = radius * radius;
+        tree.within_unsorted::<SquaredEuclidean>(&q, r * r)
             .into_iter()
-            .map(|n| Neighbour {
-                index: n.item,
-                sq_dist: n.distance,
+            .filter_map(|n| {
+                let d = (self.sorted[n.item as usize] - query).norm_squared();
+                (d <= r2).then(|| Neighbour {
+                    index: self.order[n.item as usize],
+                    sq_dist: d,
+                })
             })
             .collect()
     }
 
     /// At most `k` nearest points within `radius` of `query`, nearest first.
     pub fn nearest_within(&self, query: &Point3<f32>, k: usize, radius: f32) -> Vec<Neighbour> {
-        let (Some(tree), Some(k)) = (&self.tree, NonZero::new(k)) else {
-            return Vec::new();
-        };
-        tree.nearest_n_within::<SquaredEuclidean>(
-            &[query.x, query.y, query.z],
-            radius * radius,
-            k,
-            true,
-        )
-        .into_iter()
-        .map(|n| Neighbour {
-            index: n.item,
-            sq_dist: n.distance,
-        })
-        .collect()
+        let mut hits = Vec::with_capacity(k + 1);
+        self.query_into(query, k, radius * radius, &mut hits);
+        Self::to_neighbours(&hits)
     }
 
-    /// k nearest neighbours of every query point, in parallel, into one flat table.
+    /// k nearest neighbours of every query point, in parallel, into one flat table (queries
+    /// are answered in Morton order for locality; rows are in the caller's order).
     ///
     /// Memory is `8 k` bytes per query: for very large clouds query tile by tile, or use
     /// [`KnnIndex::for_each_nearest`] which keeps nothing.
     pub fn batch_nearest(&self, queries: &[Point3<f32>], k: usize) -> KnnTable {
-        let k = k.min(self.len);
+        let k = k.min(self.len());
         if k == 0 {
             return KnnTable {
                 k,
                 ..Default::default()
             };
         }
-        let mut indices = vec![0u32; queries.len() * k];
-        let mut sq_dists = vec![0f32; queries.len() * k];
-        indices
-            .par_chunks_mut(k)
-            .zip(sq_dists.par_chunks_mut(k))
-            .zip(queries.par_iter())
-            .for_each(|((ix, d), q)| {
-                for (j, n) in self.nearest(q, k).into_iter().enumerate() {
-                    ix[j] = n.index;
-                    d[j] = n.sq_dist;
-                }
-            });
+        let order = morton_order(queries);
+        let sorted: Vec<Point3<f32>> = order.par_iter().map(|&i| queries[i as usize]).collect();
+        let (indices, sq_dists) = self.table_rows(&sorted, k, f32::INFINITY);
         KnnTable {
             k,
-            indices,
-            sq_dists,
+            indices: scatter_rows(&order, &indices, k),
+            sq_dists: scatter_rows(&order, &sq_dists, k),
         }
+    }
+
+    /// Rows of the `k` nearest (within squared radius `r2`) for `queries` in their order,
+    /// padded with `u32::MAX` / infinity.
+    fn table_rows(&self, queries: &[Point3<f32>], k: usize, r2: f32) -> (Vec<u32>, Vec<f32>) {
+        let mut indices = vec![u32::MAX; queries.len() * k];
+        let mut sq_dists = vec![f32::INFINITY; queries.len() * k];
+        indices
+            .par_chunks_mut(k * CHUNK)
+            .zip(sq_dists.par_chunks_mut(k * CHUNK))
+            .zip(queries.par_chunks(CHUNK))
+            .for_each(|((ix, d), qs)| {
+                let mut hits = Vec::with_capacity(k + 1);
+                for (j, q) in qs.iter().enumerate() {
+                    self.query_into(q, k, r2, &mut hits);
+                    for (slot, &(dist, index, _)) in hits.iter().enumerate() {
+                        ix[j * k + slot] = index;
+                        d[j * k + slot] = dist;
+                    }
+                }
+            });
+        (indices, sq_dists)
+    }
+
+    /// The `k` nearest neighbours (within `radius` when given) of every indexed point, as a
+    /// table whose row `i` belongs to point `i` of the cloud (itself first, unless it has an
+    /// exact duplicate of lower index). Rows limited by the radius are padded with `u32::MAX`.
+    pub fn self_table(&self, k: usize, radius: Option<f32>) -> KnnTable {
+        let k = k.min(self.len());
+        if k == 0 {
+            return KnnTable {
+                k,
+                ..Default::default()
+            };
+        }
+        let r2 = radius.map_or(f32::INFINITY, |r| r * r);
+        let (indices, sq_dists) = self.table_rows(&self.sorted, k, r2);
+        KnnTable {
+            k,
+            indices: scatter_rows(&self.order, &indices, k),
+            sq_dists: scatter_rows(&self.order, &sq_dists, k),
+        }
+    }
+
+    /// The indices of the `k` nearest neighbours of every indexed point (the index part of
+    /// [`KnnIndex::self_table`], half its memory): `(row length, rows in cloud order)`.
+    pub fn self_indices(&self, k: usize) -> (usize, Vec<u32>) {
+        let k = k.min(self.len());
+        if k == 0 {
+            return (0, Vec::new());
+        }
+        let mut rows = vec![u32::MAX; self.len() * k];
+        rows.par_chunks_mut(k * CHUNK)
+            .zip(self.sorted.par_chunks(CHUNK))
+            .for_each(|(ix, qs)| {
+                let mut hits = Vec::with_capacity(k + 1);
+                for (j, q) in qs.iter().enumerate() {
+                    self.query_into(q, k, f32::INFINITY, &mut hits);
+                    for (slot, h) in hits.iter().enumerate() {
+                        ix[j * k + slot] = h.1;
+                    }
+                }
+            });
+        (k, scatter_rows(&self.order, &rows, k))
     }
 
     /// Radius neighbours of every query point, in parallel (unsorted per query).
@@ -218,9 +424,96 @@ impl KnnIndex {
     where
         F: Fn(usize, &[Neighbour]) + Sync,
     {
-        queries
-            .par_iter()
-            .enumerate()
-            .for_each(|(i, q)| f(i, &self.nearest(q, k)));
+        let order = morton_order(queries);
+        order.par_chunks(CHUNK).for_each(|chunk| {
+            let mut hits = Vec::with_capacity(k + 1);
+            let mut nb = Vec::with_capacity(k + 1);
+            for &i in chunk {
+                self.query_into(&queries[i as usize], k, f32::INFINITY, &mut hits);
+                nb.clear();
+                nb.extend(
+                    hits.iter()
+                        .map(|&(sq_dist, index, _)| Neighbour { index, sq_dist }),
+                );
+                f(i as usize, &nb);
+            }
+        });
     }
+
+    /// The whole-cloud pass: for every indexed point, in Morton order and in parallel, calls
+    /// `f(p, neighbours)` with its internal position `p` and its `k` nearest (within
+    /// `radius` when given) as (exact squared distance, cloud index, internal position),
+    /// sorted by (distance, cloud index). Results for position `p` belong to cloud point
+    /// [`KnnIndex::original_index`]`(p)`; `f` returns one value per point, collected in
+    /// internal order (use [`KnnIndex::to_cloud_order`] to reorder).
+    pub fn map_self_nearest<T, F>(&self, k: usize, radius: Option<f32>, f: F) -> Vec<T>
+    where
+        T: Send,
+        F: Fn(usize, &[Hit]) -> T + Sync,
+    {
+        let r2 = radius.map_or(f32::INFINITY, |r| r * r);
+        let n = self.len();
+        (0..n)
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map_init(
+                || Vec::with_capacity(k + 1),
+                |hits, p| {
+                    self.query_into(&self.sorted[p], k, r2, hits);
+                    f(p, hits)
+                },
+            )
+            .collect()
+    }
+
+    /// Reorders values given per internal position (as from [`KnnIndex::map_self_nearest`])
+    /// into cloud order.
+    pub fn to_cloud_order<T: Copy + Send + Sync + Default>(&self, values: &[T]) -> Vec<T> {
+        scatter(&self.order, values)
+    }
+
+    /// Calls `f(i, neighbours)` for every indexed point `i` (cloud index) with its `k`
+    /// nearest (within `radius` when given), in parallel and in Morton order, storing nothing.
+    pub fn for_each_self_nearest<F>(&self, k: usize, radius: Option<f32>, f: F)
+    where
+        F: Fn(usize, &[Neighbour]) + Sync,
+    {
+        let r2 = radius.map_or(f32::INFINITY, |r| r * r);
+        let n = self.len();
+        (0..n.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
+            let mut hits = Vec::with_capacity(k + 1);
+            let mut nb = Vec::with_capacity(k + 1);
+            for p in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                self.query_into(&self.sorted[p], k, r2, &mut hits);
+                nb.clear();
+                nb.extend(
+                    hits.iter()
+                        .map(|&(sq_dist, index, _)| Neighbour { index, sq_dist }),
+                );
+                f(self.order[p] as usize, &nb);
+            }
+        });
+    }
+}
+
+/// `scatter` for rows of `k` values.
+fn scatter_rows<T: Copy + Send + Sync + Default>(order: &[u32], values: &[T], k: usize) -> Vec<T> {
+    assert_eq!(order.len() * k, values.len(), "scatter_rows: sizes differ");
+    let mut out = vec![T::default(); values.len()];
+    struct Out<T>(*mut T);
+    // SAFETY: the pointer is only written through at distinct rows (below).
+    unsafe impl<T: Send> Sync for Out<T> {}
+    let dst = Out(out.as_mut_ptr());
+    let dst = &dst;
+    order
+        .par_iter()
+        .zip(values.par_chunks(k))
+        .for_each(|(&o, row)| {
+            let o = o as usize;
+            assert!(o < order.len());
+            // SAFETY: row `o` is in bounds (asserted) and `order` is a permutation (built as one
+            // by `morton_order`), so rows never overlap between iterations.
+            unsafe { std::ptr::copy_nonoverlapping(row.as_ptr(), dst.0.add(o * k), k) };
+        });
+    out
 }

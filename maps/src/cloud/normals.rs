@@ -112,27 +112,24 @@ pub fn estimate_normals(
 ) -> CloudResult<Normals> {
     params.validate()?;
     index.check_built_over(points)?;
-    let mut normals = vec![Vector3::zeros(); points.len()];
-    let mut curvature = vec![0f32; points.len()];
-    normals
-        .par_iter_mut()
-        .zip(curvature.par_iter_mut())
-        .enumerate()
-        .for_each(|(i, (n, c))| {
-            let p = points[i];
-            let neigh = match params.radius {
-                Some(r) => index.nearest_within(&p, params.k, r),
-                None => index.nearest(&p, params.k),
-            };
-            let (mut normal, curv) =
-                normal_from_points(p, neigh.iter().map(|nb| points[nb.index as usize]));
-            if let Some(v) = params.viewpoint {
-                if normal.dot(&(v - p)) < 0.0 {
-                    normal = -normal;
-                }
+    // One k-NN pass in the index's Morton order (neighbour coordinates come from its sorted
+    // copy, so they are close in memory), then one scatter back to cloud order.
+    let sorted = index.sorted_points();
+    let per_position: Vec<[f32; 4]> = index.map_self_nearest(params.k, params.radius, |p, hits| {
+        let q = sorted[p];
+        let (mut normal, curv) = normal_from_points(q, hits.iter().map(|h| sorted[h.2 as usize]));
+        if let Some(v) = params.viewpoint {
+            if normal.dot(&(v - q)) < 0.0 {
+                normal = -normal;
             }
-            *n = normal;
-            *c = curv;
-        });
+        }
+        [normal.x, normal.y, normal.z, curv]
+    });
+    let per_point = index.to_cloud_order(&per_position);
+    drop(per_position);
+    let (normals, curvature) = per_point
+        .par_iter()
+        .map(|v| (Vector3::new(v[0], v[1], v[2]), v[3]))
+        .unzip();
     Ok(Normals { normals, curvature })
 }

@@ -124,20 +124,10 @@ pub fn region_growing(
             ),
         ));
     }
-    // Neighbour lists in parallel (indices only, k per point): the sequential growth below is
-    // then pure array walking.
-    let k = params.k.min(n);
-    let mut neighbours = vec![u32::MAX; n * k];
-    if k > 0 {
-        neighbours
-            .par_chunks_mut(k)
-            .enumerate()
-            .for_each(|(i, row)| {
-                for (slot, nb) in row.iter_mut().zip(index.nearest(&points[i], k)) {
-                    *slot = nb.index;
-                }
-            });
-    }
+    // Neighbour lists in one parallel pass in the index's Morton order (indices only, k per
+    // point, sorted by distance then index): the sequential growth below is then pure array
+    // walking.
+    let (k, neighbours) = index.self_indices(params.k);
     Ok(grow(points, normals, &neighbours, k, params))
 }
 

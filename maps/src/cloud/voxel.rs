@@ -1,6 +1,10 @@
 //! Voxel-grid level of detail: one centroid per occupied voxel (attributes averaged), by a
-//! parallel sort of packed voxel keys: no hash map, no per-point allocation, 16 bytes of
-//! scratch per point, so it scales to the 89 M-point scans of seed 000.
+//! radix sort of packed (voxel key, point index) words: no hash map, no per-point allocation,
+//! 16 bytes of scratch per point, so it scales to the 89 M-point scans of seed 000.
+//!
+//! A point's cell on each axis is `floor(x * (1/size))` in `f32`, exactly as PCL's `VoxelGrid`
+//! computes it, and voxels come out in PCL's order (by z, then y, then x cell), so both give
+//! the same voxels from the same file.
 
 use super::{bounds_of, Aabb, CloudError, CloudResult, PointCloud};
 use nalgebra::{Point3, Vector3};
@@ -46,49 +50,134 @@ fn check_size(bounds: &Aabb, size: f32) -> CloudResult<()> {
     Ok(())
 }
 
-/// The voxel lattice: cells `[k size, (k+1) size)` on every axis, aligned to the global origin
-/// (as PCL does), so tiles downsampled separately share one lattice.
+/// The voxel lattice: cells `[k size, (k+1) size)` on every axis (up to `f32` rounding of
+/// `x * (1/size)`, as in PCL), aligned to the global origin so tiles downsampled separately
+/// share one lattice. Keys pack the cell offsets from the box's first cell with just enough
+/// bits per axis, x lowest.
 #[derive(Debug, Clone, Copy)]
 struct Lattice {
-    inv: f64,
+    inv: f32,
     base: [i64; 3],
+    shift: [u32; 3],
+    /// Bits of a packed key.
+    bits: u32,
 }
 
 impl Lattice {
     fn new(bounds: &Aabb, size: f32) -> Self {
-        let inv = 1.0 / size as f64;
+        let inv = 1.0 / size;
+        let base: [i64; 3] = std::array::from_fn(|a| (bounds.min[a] * inv).floor() as i64);
+        let axis_bits: [u32; 3] = std::array::from_fn(|a| {
+            let cells = ((bounds.max[a] * inv).floor() as i64 - base[a] + 1).max(1) as u64;
+            64 - cells.leading_zeros()
+        });
         Self {
             inv,
-            base: std::array::from_fn(|a| (bounds.min[a] as f64 * inv).floor() as i64),
+            base,
+            shift: [0, axis_bits[0], axis_bits[0] + axis_bits[1]],
+            bits: axis_bits.iter().sum(),
         }
     }
 
     #[inline]
     fn key(&self, p: &Point3<f32>) -> u64 {
         let c = |a: usize| {
-            (((p[a] as f64 * self.inv).floor() as i64 - self.base[a]).clamp(0, AXIS_MAX as i64))
-                as u64
+            (((p[a] * self.inv).floor() as i64 - self.base[a]).clamp(0, AXIS_MAX as i64) as u64)
+                << self.shift[a]
         };
-        c(0) | (c(1) << AXIS_BITS) | (c(2) << (2 * AXIS_BITS))
+        c(0) | c(1) | c(2)
     }
 }
 
-/// Points sorted by voxel key and the start of each voxel's run.
-fn sorted_runs(points: &[Point3<f32>], lattice: Lattice) -> (Vec<(u64, u32)>, Vec<usize>) {
-    let mut keyed: Vec<(u64, u32)> = points
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| (lattice.key(p), i as u32))
-        .collect();
-    keyed.par_sort_unstable_by_key(|e| e.0);
-    let mut starts: Vec<usize> = (1..keyed.len())
+/// Stably sorts `words` by bits `low..low + bits` (LSD radix sort, 11-bit digits; the
+/// histograms of all digits come from one parallel pass, digits equal in every word are skipped).
+fn radix_sort(words: &mut Vec<u64>, low: u32, bits: u32) {
+    const DIGIT: u32 = 11;
+    const BUCKETS: usize = 1 << DIGIT;
+    let passes = bits.div_ceil(DIGIT) as usize;
+    if passes == 0 || words.len() < 2 {
+        return;
+    }
+    let digit = |w: u64, pass: usize| ((w >> (low + pass as u32 * DIGIT)) as usize) & (BUCKETS - 1);
+    let counts: Vec<Vec<usize>> = words
+        .par_chunks(1 << 16)
+        .fold(
+            || vec![vec![0usize; BUCKETS]; passes],
+            |mut c, chunk| {
+                for &w in chunk {
+                    for (pass, cp) in c.iter_mut().enumerate() {
+                        cp[digit(w, pass)] += 1;
+                    }
+                }
+                c
+            },
+        )
+        .reduce(
+            || vec![vec![0usize; BUCKETS]; passes],
+            |mut a, b| {
+                for (x, y) in a.iter_mut().zip(b) {
+                    x.iter_mut().zip(y).for_each(|(p, q)| *p += q);
+                }
+                a
+            },
+        );
+    let mut scratch = vec![0u64; words.len()];
+    for (pass, mut offsets) in counts.into_iter().enumerate() {
+        if offsets.contains(&words.len()) {
+            continue;
+        }
+        let mut sum = 0;
+        for c in offsets.iter_mut() {
+            (*c, sum) = (sum, sum + *c);
+        }
+        for &w in words.iter() {
+            let d = digit(w, pass);
+            scratch[offsets[d]] = w;
+            offsets[d] += 1;
+        }
+        std::mem::swap(words, &mut scratch);
+    }
+}
+
+/// Points sorted by voxel key, as packed `key << index_bits | index` words, the number of
+/// index bits, and the start of each voxel's run.
+fn sorted_runs(points: &[Point3<f32>], lattice: Lattice) -> (Vec<u64>, u32, Vec<usize>) {
+    let index_bits = 64 - (points.len() as u64).leading_zeros();
+    let mut words: Vec<u64> = if lattice.bits + index_bits <= 64 {
+        points
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| lattice.key(p) << index_bits | i as u64)
+            .collect()
+    } else {
+        // Too many bits to pack: a comparison sort of (key, index) pairs, then pack the
+        // run boundaries the same way (index_bits = 32, keys compared separately).
+        let mut keyed: Vec<(u64, u32)> = points
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (lattice.key(p), i as u32))
+            .collect();
+        keyed.par_sort_unstable_by_key(|e| e.0);
+        let mut starts: Vec<usize> = (1..keyed.len())
+            .into_par_iter()
+            .filter(|&i| keyed[i].0 != keyed[i - 1].0)
+            .collect();
+        if !keyed.is_empty() {
+            starts.insert(0, 0);
+        }
+        return (keyed.into_iter().map(|e| e.1 as u64).collect(), 0, starts);
+    };
+    // The words start in index order and the sort is stable, so sorting the key bits alone
+    // leaves every voxel's points in index order.
+    radix_sort(&mut words, index_bits, lattice.bits);
+    let mut starts: Vec<usize> = (1..words.len())
         .into_par_iter()
-        .filter(|&i| keyed[i].0 != keyed[i - 1].0)
+        .filter(|&i| words[i] >> index_bits != words[i - 1] >> index_bits)
         .collect();
-    if !keyed.is_empty() {
+    if !words.is_empty() {
         starts.insert(0, 0);
     }
-    (keyed, starts)
+    (words, index_bits, starts)
 }
 
 /// Number of occupied voxels of edge `size` (without building the output).
@@ -99,7 +188,7 @@ pub fn count_voxels(points: &[Point3<f32>], size: f32) -> CloudResult<usize> {
     check_size(&bounds, size)?;
     let lattice = Lattice::new(&bounds, size);
     let mut keys: Vec<u64> = points.par_iter().map(|p| lattice.key(p)).collect();
-    keys.par_sort_unstable();
+    radix_sort(&mut keys, 0, lattice.bits);
     Ok(if keys.is_empty() {
         0
     } else {
@@ -138,16 +227,22 @@ pub fn voxel_downsample(cloud: &PointCloud, params: &VoxelParams) -> CloudResult
         (s, Some(target)) => size_for_count(&cloud.points, &bounds, s, target)?,
     };
     check_size(&bounds, size)?;
-    let (keyed, starts) = sorted_runs(&cloud.points, Lattice::new(&bounds, size));
-    let run = |r: usize| starts[r]..starts.get(r + 1).copied().unwrap_or(keyed.len());
+    let (words, index_bits, starts) = sorted_runs(&cloud.points, Lattice::new(&bounds, size));
+    let mask = if index_bits == 0 {
+        u64::MAX
+    } else {
+        (1u64 << index_bits) - 1
+    };
+    let idx = |e: &u64| (e & mask) as usize;
+    let run = |r: usize| starts[r]..starts.get(r + 1).copied().unwrap_or(words.len());
     let origin = bounds.min.coords.cast::<f64>();
     let points = (0..starts.len())
         .into_par_iter()
         .map(|r| {
             let range = run(r);
             let mut s = Vector3::<f64>::zeros();
-            for e in &keyed[range.clone()] {
-                s += cloud.points[e.1 as usize].coords.cast::<f64>() - origin;
+            for e in &words[range.clone()] {
+                s += cloud.points[idx(e)].coords.cast::<f64>() - origin;
             }
             Point3::from((s / range.len() as f64 + origin).cast::<f32>())
         })
@@ -157,9 +252,9 @@ pub fn voxel_downsample(cloud: &PointCloud, params: &VoxelParams) -> CloudResult
             .into_par_iter()
             .map(|r| {
                 let range = run(r);
-                (keyed[range.clone()]
+                (words[range.clone()]
                     .iter()
-                    .map(|e| v[e.1 as usize] as f64)
+                    .map(|e| v[idx(e)] as f64)
                     .sum::<f64>()
                     / range.len() as f64) as f32
             })
@@ -171,8 +266,8 @@ pub fn voxel_downsample(cloud: &PointCloud, params: &VoxelParams) -> CloudResult
             .map(|r| {
                 let range = run(r);
                 let mut s = [0u64; 3];
-                for e in &keyed[range.clone()] {
-                    for (acc, c) in s.iter_mut().zip(v[e.1 as usize]) {
+                for e in &words[range.clone()] {
+                    for (acc, c) in s.iter_mut().zip(v[idx(e)]) {
                         *acc += c as u64;
                     }
                 }

@@ -2,7 +2,9 @@
 //! `bench_walls [POINTS] [--room rect|lshape|diagonal] [--keep DIR]`.
 //!
 //! Simulates the room with POINTS returns (default 20 M), writes it as binary PLY (and a
-//! binary PCD for the PCL/Open3D peers when `--keep DIR` is given: the files stay there),
+//! binary PCD for the PCL/Open3D peers when `--keep DIR` is given: the files stay there, with
+//! `lod.pcd`, the level-of-detail cloud the inspection segments, so the peers' normals and
+//! region growing can run on exactly the same points),
 //! then times reading it back, every inspection stage, writing the outputs and the as-built
 //! IFC. Peak memory per stage comes from a thread sampling the resident set every 5 ms
 //! (stages are sequential, so a stage's window is known from the timings). Prints one JSON
@@ -155,6 +157,17 @@ fn main() -> anyhow::Result<()> {
     let params = InspectParams::default();
     let ins = inspect(&cloud, &faces, &Isometry3::identity(), &params)?;
     let t_ins = Instant::now();
+    if keep.is_some() {
+        // Not timed: the same voxel LoD the inspection computed, for the peers.
+        let lod = bimscan_maps::cloud::voxel::voxel_downsample(
+            &cloud,
+            &bimscan_maps::cloud::voxel::VoxelParams {
+                size: Some(params.segment.voxel),
+                point_count: None,
+            },
+        )?;
+        write_pcd(&dir.join("lod.pcd"), &lod.cloud, PcdEncoding::Binary)?;
+    }
     let out_dir = dir.join("out");
     let written = output::write_all(&out_dir, &ins, "bench", params.flatness.tolerance_mm)?;
     let corrections = asbuilt_corrections(&ins, &faces);
