@@ -343,8 +343,8 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         .collect();
     let tour_factor = (params.tour_cell_m / g.resolution).round().max(1.0) as usize;
     let tour_grid = TourGrid::new(&reach.reachable, tour_factor);
-    // The order needs a distance matrix (one search per station over the whole grid);
-    // on big floors it runs on blocks up to 2x coarser, capped at MATRIX_BLOCK_MAX_M so a
+    // The order needs a distance matrix (one search per station, until it has settled every
+    // station); on big floors it runs on blocks of MATRIX_BLOCK_MAX_M, capped so a
     // block never holds reachable cells from both sides of a wall (they are two inscribed
     // radii apart). The legs are then searched on the tour grid itself.
     let max_factor = ((MATRIX_BLOCK_MAX_M
@@ -353,7 +353,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         .floor() as usize)
         .max(tour_factor);
     let matrix_factor = if tour_grid.blocks() > MATRIX_BLOCKS {
-        (tour_factor * 2).min(max_factor)
+        max_factor
     } else {
         tour_factor
     };

@@ -83,13 +83,9 @@ impl TourGrid {
     }
 
     /// Shortest-path costs (10 per straight block step, 14 per diagonal) from `src`, and
-    /// optionally the predecessor of each block.
-    fn dijkstra(
-        &self,
-        src: usize,
-        want_parent: bool,
-        stop_at: Option<usize>,
-    ) -> (Vec<u32>, Vec<u32>) {
+    /// optionally the predecessor of each block. The search ends once every block of
+    /// `stop_at` is settled (blocks it did not settle then keep [`UNREACHED`]).
+    fn dijkstra(&self, src: usize, want_parent: bool, stop_at: &[usize]) -> (Vec<u32>, Vec<u32>) {
         let n = self.passable.len();
         let mut dist = vec![UNREACHED; n];
         let mut parent = if want_parent {
@@ -97,6 +93,14 @@ impl TourGrid {
         } else {
             Vec::new()
         };
+        let mut wanted = vec![false; if stop_at.is_empty() { 0 } else { n }];
+        let mut left = 0usize;
+        for &b in stop_at {
+            if !wanted[b] {
+                wanted[b] = true;
+                left += 1;
+            }
+        }
         // Dial: buckets indexed by cost modulo 15 (largest edge 14).
         let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); 15];
         dist[src] = 0;
@@ -111,8 +115,12 @@ impl TourGrid {
                 if dist[b] != cur {
                     continue;
                 }
-                if Some(b) == stop_at {
-                    return (dist, parent);
+                if !wanted.is_empty() && wanted[b] {
+                    wanted[b] = false;
+                    left -= 1;
+                    if left == 0 {
+                        return (dist, parent);
+                    }
                 }
                 for &(step, cost) in &self.steps {
                     // The border is impassable, so a passable block's neighbours exist.
@@ -146,7 +154,7 @@ impl TourGrid {
                 if !self.passable[src] {
                     return vec![f64::INFINITY; blocks.len()];
                 }
-                let (dist, _) = self.dijkstra(src, false, None);
+                let (dist, _) = self.dijkstra(src, false, &blocks);
                 blocks
                     .iter()
                     .map(|&b| {
@@ -176,7 +184,7 @@ impl TourGrid {
     ) -> (Vec<(usize, usize)>, f64) {
         let (sa, sb) = (self.block_of(a), self.block_of(b));
         let (dist, parent) = if self.passable[sa] {
-            self.dijkstra(sa, true, Some(sb))
+            self.dijkstra(sa, true, &[sb])
         } else {
             (vec![UNREACHED; self.passable.len()], Vec::new())
         };
