@@ -242,7 +242,8 @@ impl Coverage {
 struct Scratch {
     seen: Vec<u64>,
     list: Vec<u32>,
-    stack: Vec<(f64, f64, f64, f64)>,
+    /// Gaps of the fan still to split: (direction, length) of both rays, and the angle.
+    stack: Vec<([f64; 2], f64, [f64; 2], f64, f64)>,
 }
 
 /// [`SkipTable`] code of a cell that stops a ray.
@@ -513,7 +514,7 @@ fn see_floor(
                 continue;
             }
             let (dx, dy) = (dc as f64, dr as f64);
-            let d = dx.hypot(dy);
+            let d = (dx * dx + dy * dy).sqrt();
             if skip.walk(c, r, [dx / d, dy / d], d, |_, _, _| {}).is_none() {
                 s.list.push(id);
             }
@@ -532,11 +533,10 @@ fn see_walls(
 ) {
     let reach = limits.reach_cells + 1.0;
     // One ray: walk to the first blocking cell or the reach; returns the length walked.
-    let cast = |angle: f64, s: &mut Scratch| -> f64 {
-        let (sin, cos) = angle.sin_cos();
+    let cast = |u: [f64; 2], s: &mut Scratch| -> f64 {
         let seen = &mut s.seen;
         let list = &mut s.list;
-        skip.walk(c, r, [cos, sin], reach, |tc, tr, id| {
+        skip.walk(c, r, u, reach, |tc, tr, id| {
             if seen[id as usize / 64] & (1 << (id % 64)) != 0 {
                 return;
             }
@@ -550,24 +550,31 @@ fn see_walls(
         .unwrap_or(reach)
     };
     const FAN: usize = 64;
-    let tau = std::f64::consts::TAU;
-    let first = cast(0.0, s);
-    let mut prev = (0.0, first);
+    let gap = std::f64::consts::TAU / FAN as f64;
+    let dir = |k: usize| {
+        let (sin, cos) = (gap * k as f64).sin_cos();
+        [cos, sin]
+    };
+    let first = cast(dir(0), s);
+    let mut prev = (dir(0), first);
     for k in 1..=FAN {
-        let a = tau * k as f64 / FAN as f64;
-        let l = if k == FAN { first } else { cast(a, s) };
-        s.stack.push((prev.0, prev.1, a, l));
-        prev = (a, l);
+        let u = if k == FAN { dir(0) } else { dir(k) };
+        let l = if k == FAN { first } else { cast(u, s) };
+        s.stack.push((prev.0, prev.1, u, l, gap));
+        prev = (u, l);
     }
-    // Split gaps whose arc at the longer ray exceeds one cell.
-    while let Some((a0, l0, a1, l1)) = s.stack.pop() {
-        if (a1 - a0) * l0.max(l1) <= 1.0 || a1 - a0 < 1e-5 {
+    // Split gaps whose arc at the longer ray exceeds one cell; the middle ray's direction
+    // is the bisector of the two (no trigonometry per ray).
+    while let Some((u0, l0, u1, l1, g)) = s.stack.pop() {
+        if g * l0.max(l1) <= 1.0 || g < 1e-5 {
             continue;
         }
-        let m = 0.5 * (a0 + a1);
+        let (x, y) = (u0[0] + u1[0], u0[1] + u1[1]);
+        let n = (x * x + y * y).sqrt();
+        let m = [x / n, y / n];
         let lm = cast(m, s);
-        s.stack.push((a0, l0, m, lm));
-        s.stack.push((m, lm, a1, l1));
+        s.stack.push((u0, l0, m, lm, 0.5 * g));
+        s.stack.push((m, lm, u1, l1, 0.5 * g));
     }
 }
 
