@@ -238,12 +238,15 @@ impl Coverage {
     }
 }
 
+/// A gap of the ray fan: direction and length of both rays, and the angle between them.
+type Gap = ([f64; 2], f64, [f64; 2], f64, f64);
+
 /// Per-thread scratch of [`cover`].
 struct Scratch {
     seen: Vec<u64>,
     list: Vec<u32>,
-    /// Gaps of the fan still to split: (direction, length) of both rays, and the angle.
-    stack: Vec<([f64; 2], f64, [f64; 2], f64, f64)>,
+    /// Gaps of the fan still to split.
+    stack: Vec<Gap>,
 }
 
 /// [`SkipTable`] code of a cell that stops a ray.
