@@ -62,8 +62,8 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
     let (ticks, skipped) =
         crate::drive_route_with(&mut sim, &route, args.goal_timeout, args.skip_failed)
             .with_context(|| format!("driving the route of {}", args.scenario.display()))?;
-    if !skipped.is_empty() {
-        println!("skipped goals (not reachable): {skipped:?}");
+    for (_, why) in &skipped {
+        println!("skipped: {why}");
     }
     let summary = write_drive(
         &args.output,

@@ -55,13 +55,13 @@ pub fn drive_route(
 
 /// Like [`drive_route`]; with `skip_failed`, a goal the robot cannot reach (wedged against
 /// something the BIM map does not show, or out of time) is given up and the drive goes on to
-/// the next one, as an operator would. Returns the ticks and the indices of skipped goals.
+/// the next one, as an operator would. Returns the ticks and the skipped goals (index, why).
 pub fn drive_route_with(
     sim: &mut Simulator,
     goals: &[Pose2],
     timeout_s: f64,
     skip_failed: bool,
-) -> Result<(Vec<Tick>, Vec<usize>), SimError> {
+) -> Result<(Vec<Tick>, Vec<(usize, String)>), SimError> {
     let mut ticks = Vec::new();
     let mut skipped = Vec::new();
     for (k, g) in goals.iter().enumerate() {
@@ -84,7 +84,7 @@ pub fn drive_route_with(
                     return Err(SimError::Plan(p));
                 }
                 tracing::warn!("{p}; skipping it");
-                skipped.push(k);
+                skipped.push((k, p));
                 break;
             }
             if reached {
