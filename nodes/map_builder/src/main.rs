@@ -13,7 +13,7 @@
 //! `band_max` (1.8 m), `doors` ("open" | "closed"), `frame_id` ("map"),
 //! `get_map_service` ("/map_server/map").
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use anyhow::{bail, Context};
@@ -59,7 +59,7 @@ fn default_storey(maps: &[StoreyMap]) -> Option<usize> {
 }
 
 /// Reads `path` and maps `storey` ("" = default) with `params`.
-fn build(path: &PathBuf, storey: &str, params: &MapParams) -> anyhow::Result<StoreyMap> {
+fn build(path: &Path, storey: &str, params: &MapParams) -> anyhow::Result<StoreyMap> {
     let (model, warnings) =
         Model::open(path).with_context(|| format!("reading {}", path.display()))?;
     for w in &warnings {

@@ -148,7 +148,9 @@ pub fn simulate_scan(
     let step = settings.angular_step_deg().to_radians();
     let el0 = settings.elevation_min_deg.to_radians();
     let origin = Point3::from(scanner_pose.translation.vector);
-    let per_column: Vec<Option<Vec<(Point3<f32>, f32)>>> = (0..columns)
+    // One scanner column: points and intensities; None once the scan is cancelled.
+    type Column = Vec<(Point3<f32>, f32)>;
+    let per_column: Vec<Option<Column>> = (0..columns)
         .into_par_iter()
         .map(|col| {
             if progress.cancel.load(Ordering::Relaxed) {

@@ -53,6 +53,9 @@ pub fn drive_route(
     drive_route_with(sim, goals, timeout_s, false).map(|(ticks, _)| ticks)
 }
 
+/// A goal given up by [`drive_route_with`]: its index in the route and why.
+pub type SkippedGoal = (usize, String);
+
 /// Like [`drive_route`]; with `skip_failed`, a goal the robot cannot reach (wedged against
 /// something the BIM map does not show, or out of time) is given up and the drive goes on to
 /// the next one, as an operator would. Returns the ticks and the skipped goals (index, why).
@@ -61,7 +64,7 @@ pub fn drive_route_with(
     goals: &[Pose2],
     timeout_s: f64,
     skip_failed: bool,
-) -> Result<(Vec<Tick>, Vec<(usize, String)>), SimError> {
+) -> Result<(Vec<Tick>, Vec<SkippedGoal>), SimError> {
     let mut ticks = Vec::new();
     let mut skipped = Vec::new();
     for (k, g) in goals.iter().enumerate() {

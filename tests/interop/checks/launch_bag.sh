@@ -22,7 +22,7 @@ launch:
         - {name: count, value: 100000}
         - {name: period_ms, value: 100}
 YAML
-  timeout 60 "$BIMSCAN" launch "$WORK/only_talker.yaml" --grace 5 >"$WORK/sigint.out" 2>&1 &
+  timeout --foreground 60 "$BIMSCAN" launch "$WORK/only_talker.yaml" --grace 5 >"$WORK/sigint.out" 2>&1 &
   local l=$!; sleep 3
   kill -INT $l; wait $l; local r=$?; cat "$WORK/sigint.out"
   [ $r = 0 ] || { echo "launcher exit $r"; return 1; }

@@ -5,7 +5,7 @@ CHECKS=(t_site_graph_plan_scan_merge)
 
 t_site_graph_plan_scan_merge() {
   rm -rf "$ROOT/out/site"
-  (cd "$ROOT" && PATH="$BIN:$PATH" exec timeout 300 "$BIMSCAN" launch launch_configs/site.yaml --grace 5) \
+  (cd "$ROOT" && PATH="$BIN:$PATH" exec timeout --foreground 300 "$BIMSCAN" launch launch_configs/site.yaml --grace 5) \
     >"$WORK/site.out" 2>&1 &
   local l=$! fail=0 out
   # the planner plans as soon as the latched /map reaches it
