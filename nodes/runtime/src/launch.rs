@@ -380,6 +380,16 @@ fn spawn(r: &mut Running, out: &Arc<Mutex<()>>) -> Result<()> {
         // Own process group: a terminal's Ctrl-C reaches only the launcher, which forwards it,
         // so every child gets exactly one SIGINT and a grace period.
         .process_group(0);
+    // No node outlives its launcher: if the launcher dies without stopping the children
+    // (SIGKILL, or a second Ctrl-C, which exits at once), the kernel sends each SIGTERM.
+    // SAFETY: prctl is async-signal-safe; children are spawned by the supervising thread,
+    // which lives as long as the launcher.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            Ok(())
+        });
+    }
     if std::env::var_os("ROS_AUTOMATIC_DISCOVERY_RANGE").is_none()
         && std::env::var_os("ROS_LOCALHOST_ONLY").is_none()
     {

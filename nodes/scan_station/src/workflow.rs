@@ -17,7 +17,7 @@ use crate::settings::{ScanSettings, SettingsError};
 use crate::store::{ScanStore, StationRecord, StoreError};
 
 /// Phase of a station scan, as reported in the action feedback.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ScanPhase {
     /// Settings sent to the scanner.
@@ -143,6 +143,22 @@ impl Default for WorkflowOptions {
     }
 }
 
+/// A scan phase shorter than the poll period passes unseen by any poll; a client following
+/// the feedback still gets each laser phase the scanner went through before `next`, once, at
+/// the last percent reported.
+fn report_skipped_phases(
+    last: Option<Progress>,
+    next: ScanPhase,
+    on_progress: &mut impl FnMut(Progress),
+) {
+    let (seen, percent) = last.map_or((ScanPhase::Configuring, 0.0), |p| (p.phase, p.percent));
+    for phase in [ScanPhase::Levelling, ScanPhase::Scanning] {
+        if seen < phase && phase < next {
+            on_progress(Progress { phase, percent });
+        }
+    }
+}
+
 /// Runs one station: validates, starts, polls until done (reporting progress), persists the
 /// cloud in `store` before returning its record. A cancel or timeout stops the scanner.
 pub fn run_station(
@@ -180,12 +196,16 @@ pub fn run_station(
         match driver.poll()? {
             DriverStatus::Running(p) => {
                 if last != Some(p) {
+                    report_skipped_phases(last, p.phase, &mut on_progress);
                     on_progress(p);
                     last = Some(p);
                 }
                 std::thread::sleep(options.poll_period);
             }
-            DriverStatus::Finished(cloud) => break cloud,
+            DriverStatus::Finished(cloud) => {
+                report_skipped_phases(last, ScanPhase::Imaging, &mut on_progress);
+                break cloud;
+            }
         }
     };
     on_progress(Progress {

@@ -161,3 +161,61 @@ fn bad_requests_are_refused_with_reasons() {
     .unwrap_err();
     assert!(err.to_string().contains("station id"), "{err}");
 }
+
+/// A scanner whose laser phase is over between two polls: Levelling, then Transferring.
+struct QuickScanner(u32);
+
+impl ScannerDriver for QuickScanner {
+    fn name(&self) -> &str {
+        "quick"
+    }
+    fn start(&mut self, _request: &StationRequest) -> Result<(), ScanError> {
+        self.0 = 0;
+        Ok(())
+    }
+    fn poll(&mut self) -> Result<DriverStatus, ScanError> {
+        self.0 += 1;
+        let progress = |phase, percent| DriverStatus::Running(Progress { phase, percent });
+        Ok(match self.0 {
+            1 => progress(ScanPhase::Levelling, 2.0),
+            2 => progress(ScanPhase::Transferring, 95.0),
+            _ => DriverStatus::Finished(bimscan_maps::cloud::PointCloud {
+                points: vec![Point3::new(1.0, 0.0, 0.0); 10],
+                ..Default::default()
+            }),
+        })
+    }
+    fn cancel(&mut self) {}
+}
+
+#[test]
+fn phases_shorter_than_a_poll_are_still_reported_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = ScanStore::open(dir.path()).unwrap();
+    let options = WorkflowOptions {
+        poll_period: Duration::from_millis(1),
+        ..Default::default()
+    };
+    let mut seen = Vec::new();
+    run_station(
+        &mut QuickScanner(0),
+        &request("s1"),
+        &store,
+        options,
+        &AtomicBool::new(false),
+        |p| seen.push((p.phase, p.percent)),
+    )
+    .unwrap();
+    use ScanPhase::*;
+    assert_eq!(
+        seen,
+        vec![
+            (Configuring, 0.0),
+            (Levelling, 2.0),
+            (Scanning, 2.0),
+            (Transferring, 95.0),
+            (Saving, 99.0),
+            (Done, 100.0)
+        ]
+    );
+}
