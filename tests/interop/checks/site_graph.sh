@@ -22,7 +22,7 @@ print(json.dumps({"station_id": s["id"], "pose": {"header": {"frame_id": "map"},
   if [ $fail = 0 ]; then
     out=$(timeout 300 "$BIMSCAN" send-goal /scan_station bimscan_msgs/action/ScanStation "$goal") || fail=1
     echo "$out" | grep -E "^(status|success|message):"
-    out=$(timeout 300 "$BIMSCAN" call /cloud_merger/merge std_srvs/srv/Trigger) || fail=1
+    out=$(timeout 300 "$BIMSCAN" call /cloud_merger/merge std_srvs/srv/Trigger --timeout 60) || fail=1
     echo "$out"
     grep -q "^success: true" <<<"$out" && [ -s "$ROOT/out/site/merged/site.ply" ] || { echo "merge failed"; fail=1; }
   fi
