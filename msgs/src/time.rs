@@ -1,6 +1,7 @@
 //! `builtin_interfaces` Time/Duration <-> nanoseconds and seconds.
 
 use crate::builtin_interfaces::{Duration, Time};
+use crate::std_msgs::Header;
 
 const NS: i64 = 1_000_000_000;
 
@@ -57,6 +58,16 @@ impl Duration {
     /// Seconds.
     pub fn to_secs_f64(&self) -> f64 {
         f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
+    }
+}
+
+impl Header {
+    /// A header in `frame_id` stamped `(sec, nanosec)`.
+    pub fn stamped(frame_id: &str, (sec, nanosec): (i32, u32)) -> Self {
+        Self {
+            stamp: Time { sec, nanosec },
+            frame_id: frame_id.to_string(),
+        }
     }
 }
 

@@ -22,7 +22,6 @@ use bimscan_maps::grid::OccupancyGrid;
 use bimscan_msgs::bimscan_msgs::{
     PlanStationsRequest, PlanStationsResponse, ScanStation, StationPlan,
 };
-use bimscan_msgs::builtin_interfaces::Time;
 use bimscan_msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Vector3};
 use bimscan_msgs::nav_msgs::{OccupancyGrid as GridMsg, Path};
 use bimscan_msgs::std_msgs::{ColorRGBA, Header};
@@ -65,18 +64,8 @@ fn pose(x: f64, y: f64, yaw: f64) -> Pose {
     }
 }
 
-fn header(frame: &str, stamp: (i32, u32)) -> Header {
-    Header {
-        stamp: Time {
-            sec: stamp.0,
-            nanosec: stamp.1,
-        },
-        frame_id: frame.to_string(),
-    }
-}
-
 fn to_msgs(p: &Plan, frame: &str, stamp: (i32, u32)) -> (StationPlan, Path, MarkerArray) {
-    let h = header(frame, stamp);
+    let h = Header::stamped(frame, stamp);
     let stations = p
         .stations
         .iter()

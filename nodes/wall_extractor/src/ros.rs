@@ -4,23 +4,12 @@
 //! node binary stays a thin shell.
 
 use bimscan_msgs::bimscan_msgs::{WallInspection, WallInspectionArray};
-use bimscan_msgs::builtin_interfaces::Time;
 use bimscan_msgs::geometry_msgs::{Point, Pose, Vector3 as Vec3Msg};
 use bimscan_msgs::std_msgs::{ColorRGBA, Header};
 use bimscan_msgs::visualization_msgs::{Marker, MarkerArray};
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion};
 
 use crate::Inspection;
-
-fn header(frame: &str, stamp: (i32, u32)) -> Header {
-    Header {
-        stamp: Time {
-            sec: stamp.0,
-            nanosec: stamp.1,
-        },
-        frame_id: frame.to_string(),
-    }
-}
 
 fn point(p: &[f64; 3]) -> Point {
     Point3::from(*p).into()
@@ -50,7 +39,7 @@ pub fn wall_msgs(ins: &Inspection) -> Vec<WallInspection> {
 /// The `/walls/inspection` message (cloud frame `frame`).
 pub fn inspection_msg(ins: &Inspection, frame: &str, stamp: (i32, u32)) -> WallInspectionArray {
     WallInspectionArray {
-        header: header(frame, stamp),
+        header: Header::stamped(frame, stamp),
         walls: wall_msgs(ins),
         wireframe_vertices: ins.wireframe.vertices.iter().map(point).collect(),
         wireframe_edges: ins
@@ -77,7 +66,7 @@ pub fn flatness_colour(flatness_mm: Option<f64>, tolerance_mm: f64) -> ColorRGBA
 /// observed surface (1 cm thick, coloured by [`flatness_colour`]), one LINE_LIST of the
 /// wireframe edges.
 pub fn markers(ins: &Inspection, frame: &str, stamp: (i32, u32), tolerance_mm: f64) -> MarkerArray {
-    let h = header(frame, stamp);
+    let h = Header::stamped(frame, stamp);
     let mut markers = vec![Marker {
         header: h.clone(),
         ns: "walls".into(),
