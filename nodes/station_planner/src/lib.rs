@@ -34,9 +34,9 @@ use bimscan_maps::grid::OccupancyGrid;
 pub use error::PlanError;
 pub use params::PlannerParams;
 
-use reach::{candidates, reachability, Candidate, FootprintStencils};
+use reach::{candidates, reachability, route_candidates, Candidate, FootprintStencils};
 use robot::{robot_model, RobotModel};
-use select::{select, SelectParams};
+use select::{bridge, select, SelectParams, Selection};
 use tour::TourGrid;
 use visibility::{cover, targets, Coverage, SightLimits, Targets};
 
@@ -114,10 +114,14 @@ pub struct PlanStats {
     pub removed: usize,
     /// Inserted as registration bridges.
     pub bridges: usize,
+    /// Candidates added along the drive between unregistered and registered stations.
+    pub route_candidates: usize,
     /// Selection-order indices of stations without a registration partner.
     pub unregistered: Vec<usize>,
     /// Rooms without a reachable station position.
     pub rooms_without_station: Vec<u32>,
+    /// Rooms holding a cell the robot reaches.
+    pub rooms_reached: usize,
     /// Widest door closed for the room split, m.
     pub door_width_m: f64,
     /// Seconds per stage: rooms, reach, candidates, visibility, selection, tour.
@@ -305,26 +309,45 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
     let tg = targets(&area, &walls, &rooms.labels, floor_step, floor_area);
     let limits = SightLimits::new(&params.scanner, robot.scanner_height_m, g.resolution);
     let cells: Vec<(usize, usize)> = cands.iter().map(|c| c.cell).collect();
-    let cov: Coverage = cover(&cells, &blocked, &reach.clearance, &tg, &limits);
+    let mut cov: Coverage = cover(&cells, &blocked, &reach.clearance, &tg, &limits);
     let t4 = Instant::now();
     let c4 = process_cpu_seconds();
 
     // Selection.
     let cand_room: Vec<u32> = cands.iter().map(|c| c.room).collect();
     let room_order = room_order(&rooms, &reach.reachable, reach.start_cell, start, g.width);
-    let sel = select(
-        &cov,
-        &tg,
-        &cand_room,
-        &room_order,
-        &fixed,
-        SelectParams {
-            room_target: params.room_coverage_target,
-            floor_weight: params.floor_weight,
-            min_overlap_wall: params.min_overlap_wall_cells,
-            min_overlap_floor: (params.min_overlap_floor_m2 / floor_area).ceil() as usize,
-        },
-    );
+    let select_params = SelectParams {
+        room_target: params.room_coverage_target,
+        floor_weight: params.floor_weight,
+        min_overlap_wall: params.min_overlap_wall_cells,
+        min_overlap_floor: (params.min_overlap_floor_m2 / floor_area).ceil() as usize,
+    };
+    let mut sel = select(&cov, &tg, &cand_room, &room_order, &fixed, select_params);
+    let tour_factor = (params.tour_cell_m / g.resolution).round().max(1.0) as usize;
+    let tour_grid = TourGrid::new(&reach.reachable, tour_factor);
+    // Stations that still register with none of the first group: candidates every
+    // `candidate_spacing_m` along the drive from the group to the nearest registered
+    // station overlap each other, so the bridge pass can chain them across.
+    if !sel.unregistered.is_empty() {
+        let extra = candidates_towards_partners(
+            &sel,
+            &cands,
+            &tour_grid,
+            &blocked,
+            &reach,
+            &stencils,
+            &rooms,
+            &g,
+            params.candidate_spacing_m,
+        );
+        if !extra.is_empty() {
+            let cells: Vec<(usize, usize)> = extra.iter().map(|c| c.cell).collect();
+            cov.append(&cover(&cells, &blocked, &reach.clearance, &tg, &limits));
+            stats.route_candidates = extra.len();
+            cands.extend(extra);
+            sel = bridge(&cov, &tg, sel, fixed.len(), select_params);
+        }
+    }
     let t5 = Instant::now();
     let c5 = process_cpu_seconds();
 
@@ -341,8 +364,6 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         .copied()
         .filter(|k| !fixed.contains(k))
         .collect();
-    let tour_factor = (params.tour_cell_m / g.resolution).round().max(1.0) as usize;
-    let tour_grid = TourGrid::new(&reach.reachable, tour_factor);
     // The order needs a distance matrix (one search per station, until it has settled every
     // station); on big floors it runs on blocks of MATRIX_BLOCK_MAX_M, capped so a
     // block never holds reachable cells from both sides of a wall (they are two inscribed
@@ -437,6 +458,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         .collect();
     let unseeable = (0..n_wall).filter(|&i| !sel.coverable[i]).map(at).collect();
     let with_station: Vec<u32> = stations.iter().map(|s| s.room).collect();
+    stats.rooms_reached = room_order.len();
     stats.rooms_without_station = room_order
         .iter()
         .copied()
@@ -543,4 +565,47 @@ fn room_order(
     rest.sort_by(|a, b| d(*a).total_cmp(&d(*b)));
     order.extend(rest);
     order
+}
+
+/// For each group of stations in `sel` that registers with none of the first group: the
+/// candidates along the drive from the group's station nearest (straight line) to a
+/// station of the first group, to that station ([`route_candidates`]).
+#[allow(clippy::too_many_arguments)]
+fn candidates_towards_partners(
+    sel: &Selection,
+    cands: &[Candidate],
+    tour_grid: &TourGrid,
+    blocked: &Mask,
+    reach: &reach::Reach,
+    stencils: &FootprintStencils,
+    rooms: &RoomMap,
+    g: &bimscan_maps::grid::GridGeometry,
+    spacing_m: f64,
+) -> Vec<Candidate> {
+    let heads = &sel.unregistered;
+    let Some(&cut) = heads.first() else {
+        return Vec::new();
+    };
+    let cell = |pos: usize| cands[sel.stations[pos]].cell;
+    let d2 = |a: (usize, usize), b: (usize, usize)| {
+        let (dx, dy) = (a.0 as f64 - b.0 as f64, a.1 as f64 - b.1 as f64);
+        dx * dx + dy * dy
+    };
+    let mut out = Vec::new();
+    for (n, &head) in heads.iter().enumerate() {
+        let end = heads.get(n + 1).copied().unwrap_or(sel.stations.len());
+        let closest = (head..end)
+            .flat_map(|a| (0..cut).map(move |b| (a, b)))
+            .min_by(|&(a, b), &(c, d)| d2(cell(a), cell(b)).total_cmp(&d2(cell(c), cell(d))));
+        let Some((a, b)) = closest else {
+            continue;
+        };
+        let (route, length) = tour_grid.path_and_length(cell(a), cell(b), g.resolution);
+        if length.is_finite() {
+            out.extend(route_candidates(
+                &route, reach, blocked, rooms, g, stencils, spacing_m,
+            ));
+        }
+    }
+    out
 }

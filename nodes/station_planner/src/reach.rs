@@ -346,3 +346,39 @@ pub fn door_candidates(
     }
     out
 }
+
+/// Candidates every `spacing_m` along `route` (fine cells, as [`crate::tour::TourGrid`]
+/// paths give them), where the footprint is clear at some yaw.
+pub fn route_candidates(
+    route: &[(usize, usize)],
+    reach: &Reach,
+    blocked: &Mask,
+    rooms: &RoomMap,
+    geometry: &GridGeometry,
+    stencils: &FootprintStencils,
+    spacing_m: f64,
+) -> Vec<Candidate> {
+    let step = spacing_m / geometry.resolution;
+    let mut out = Vec::new();
+    let mut travelled = step; // the route's first cell is a station already
+    for pair in route.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        travelled += ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt();
+        if travelled < step {
+            continue;
+        }
+        let i = b.1 * blocked.width + b.0;
+        if !reach.reachable.data[i] {
+            continue;
+        }
+        if let Some(yaw) = stencils.clear_yaw(blocked, &reach.clearance, b.0, b.1) {
+            out.push(Candidate {
+                cell: b,
+                yaw,
+                room: rooms.labels[i],
+            });
+            travelled = 0.0;
+        }
+    }
+    out
+}

@@ -386,6 +386,31 @@ pub fn select(
     runs.swap_remove(best)
 }
 
+/// Re-runs the bridge pass of [`select`] on `sel` over a candidate set that grew (the
+/// first candidates and the targets unchanged; `cov` holds the new ones after them): for
+/// stations left unregistered when candidates are added along their way to the others.
+pub fn bridge(
+    cov: &Coverage,
+    targets: &Targets,
+    mut sel: Selection,
+    n_fixed: usize,
+    p: SelectParams,
+) -> Selection {
+    let seers = SeenBy::new(cov, targets.len());
+    let ctx = Ctx {
+        cov,
+        targets,
+        seers: &seers,
+        p,
+        floor_w: 0,
+    };
+    let (kept, added) = bridge_groups(&ctx, sel.stations, n_fixed, &mut sel.seen_by);
+    sel.unregistered = ctx.unregistered_in_order(&kept);
+    sel.stations = kept;
+    sel.bridges += added;
+    sel
+}
+
 /// Candidates that are the only one to see some wall cell: every complete plan holds them.
 fn forced_candidates(seers: &SeenBy, n_wall: usize) -> Vec<usize> {
     let mut forced: Vec<usize> = (0..n_wall as u32)
@@ -687,44 +712,12 @@ fn select_with(
         }
         a += 1;
     }
-    let mut kept = ctx.registration_order(&live(&slots, &alive), n_fixed);
+    let kept = ctx.registration_order(&live(&slots, &alive), n_fixed);
 
-    // 5. Bridges: a station without an earlier partner gets one inserted before it, a
-    //    candidate that registers with it and with a station before it.
-    let mut bridges = 0;
-    let mut unregistered = ctx.unregistered_in_order(&kept);
-    if !unregistered.is_empty() {
-        let mut i = 0;
-        let mut owners = ctx.owners_of(&kept);
-        while i < kept.len() {
-            if i == 0 || ctx.registers_with_first(kept[i], i, &owners) {
-                i += 1;
-                continue;
-            }
-            let shared = seers.overlaps(cov.of(kept[i]), targets);
-            let bridge = shared
-                .iter()
-                .filter(|&&(b, w, f)| {
-                    (w >= p.min_overlap_wall || f >= p.min_overlap_floor)
-                        && !kept.contains(&b)
-                        && ctx.registers_with_first(b, i, &owners)
-                })
-                .max_by_key(|&&(b, w, f)| (w * SCALE as usize + f, Reverse(b)));
-            if let Some(&(b, _, _)) = bridge {
-                kept.insert(i, b);
-                for &id in cov.of(b) {
-                    seen_by[id as usize] = seen_by[id as usize].saturating_add(1);
-                }
-                bridges += 1;
-                owners = ctx.owners_of(&kept);
-                i += 2;
-            } else {
-                i += 1;
-            }
-        }
-        kept = ctx.registration_order(&kept, n_fixed);
-        unregistered = ctx.unregistered_in_order(&kept);
-    }
+    // 5. Bridges: every group of stations that registers with none of the first group gets
+    //    joined to it by the shortest chain of candidates (fewest stations).
+    let (kept, bridges) = bridge_groups(ctx, kept, n_fixed, &mut seen_by);
+    let unregistered = ctx.unregistered_in_order(&kept);
     Selection {
         stations: kept,
         coverable,
@@ -745,6 +738,108 @@ fn live(items: &[usize], alive: &[bool]) -> Vec<usize> {
         .filter(|(_, &a)| a)
         .map(|(&k, _)| k)
         .collect()
+}
+
+/// Longest chain of bridge stations [`bridge_groups`] inserts between two groups.
+const MAX_BRIDGE_CHAIN: usize = 8;
+
+/// Joins the registration groups of `kept` (in registration order, the first `n_fixed`
+/// already scanned) to the first group: per cut-off group, a breadth-first search over the
+/// candidates' registration links from the group's stations to any candidate that links to
+/// the first group, at most [`MAX_BRIDGE_CHAIN`] candidates long; the chain found is
+/// inserted. A group no chain reaches stays unregistered (reported). Returns the stations
+/// in registration order and how many bridges were inserted.
+fn bridge_groups(
+    ctx: &Ctx,
+    mut kept: Vec<usize>,
+    n_fixed: usize,
+    seen_by: &mut [u16],
+) -> (Vec<usize>, usize) {
+    let mut bridges = 0;
+    let mut given_up: Vec<usize> = Vec::new();
+    loop {
+        kept = ctx.registration_order(&kept, n_fixed);
+        let lonely = ctx.unregistered_in_order(&kept);
+        // The first group ends at the first station without an earlier partner.
+        let Some(&cut) = lonely.first() else {
+            break;
+        };
+        let Some(&head) = lonely.iter().find(|&&i| !given_up.contains(&kept[i])) else {
+            break;
+        };
+        let main: Vec<usize> = kept[..cut].to_vec();
+        let owners = ctx.owners_of(&main);
+        // The group starting at `head` runs to the next lonely station.
+        let end = lonely
+            .iter()
+            .copied()
+            .find(|&i| i > head)
+            .unwrap_or(kept.len());
+        let group: Vec<usize> = kept[head..end].to_vec();
+        match shortest_bridge(ctx, &group, &kept, &owners, main.len()) {
+            Some(chain) => {
+                for &b in &chain {
+                    for &id in ctx.cov.of(b) {
+                        seen_by[id as usize] = seen_by[id as usize].saturating_add(1);
+                    }
+                }
+                bridges += chain.len();
+                kept.extend(chain);
+            }
+            None => given_up.push(kept[head]),
+        }
+    }
+    (kept, bridges)
+}
+
+/// The fewest candidates (not in `kept`) that chain `group` to a station of `owners` (the
+/// first `n_main` stations), each linking to the one before: breadth first from the group.
+fn shortest_bridge(
+    ctx: &Ctx,
+    group: &[usize],
+    kept: &[usize],
+    owners: &Owners,
+    n_main: usize,
+) -> Option<Vec<usize>> {
+    let n = ctx.cov.len();
+    let mut parent: Vec<u32> = vec![NONE; n];
+    let mut visited = vec![false; n];
+    for &k in kept {
+        visited[k] = true;
+    }
+    let mut frontier: Vec<usize> = group.to_vec();
+    for _ in 0..MAX_BRIDGE_CHAIN {
+        let mut next = Vec::new();
+        for &x in &frontier {
+            for (y, linked) in ctx.linked_to(x).into_iter().enumerate() {
+                if !linked || visited[y] {
+                    continue;
+                }
+                visited[y] = true;
+                parent[y] = x as u32;
+                next.push(y);
+            }
+        }
+        // Of the candidates reached at this depth, the first (in candidate order) that
+        // links to the first group ends the chain.
+        if let Some(&end) = next
+            .iter()
+            .find(|&&y| ctx.registers_with_first(y, n_main, owners))
+        {
+            let mut chain = vec![end];
+            let mut y = end;
+            while parent[y] != NONE && !group.contains(&(parent[y] as usize)) {
+                y = parent[y] as usize;
+                chain.push(y);
+            }
+            return Some(chain);
+        }
+        if next.is_empty() {
+            break;
+        }
+        frontier = next;
+    }
+    None
 }
 
 /// For each target, the candidates that see it (the transpose of [`Coverage`]).
@@ -776,27 +871,6 @@ impl SeenBy {
             }
         }
         Self { offsets, cands }
-    }
-
-    /// Every candidate sharing a target with `ids`: (candidate, shared walls, shared floor).
-    fn overlaps(&self, ids: &[u32], targets: &Targets) -> Vec<(usize, usize, usize)> {
-        let mut count: std::collections::HashMap<u32, (usize, usize)> = Default::default();
-        for &id in ids {
-            let wall = targets.is_wall(id);
-            let (a, b) = (self.offsets[id as usize], self.offsets[id as usize + 1]);
-            for &k in &self.cands[a..b] {
-                let e = count.entry(k).or_default();
-                if wall {
-                    e.0 += 1;
-                } else {
-                    e.1 += 1;
-                }
-            }
-        }
-        count
-            .into_iter()
-            .map(|(k, (w, f))| (k as usize, w, f))
-            .collect()
     }
 }
 

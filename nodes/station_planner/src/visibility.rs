@@ -236,6 +236,17 @@ impl Coverage {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+
+    /// Appends the candidates of `more` after this one's.
+    pub fn append(&mut self, more: &Coverage) {
+        if self.offsets.is_empty() {
+            self.offsets.push(0);
+        }
+        let base = self.ids.len();
+        self.ids.extend_from_slice(&more.ids);
+        self.offsets
+            .extend(more.offsets.iter().skip(1).map(|&o| base + o));
+    }
 }
 
 /// A gap of the ray fan: direction and length of both rays, and the angle between them.

@@ -16,41 +16,41 @@ fn request(map: &bimscan_maps::grid::OccupancyGrid) -> PlanRequest<'_> {
     }
 }
 
-#[test]
-fn a_six_room_floor_is_fully_covered_registered_and_reachable() {
-    let map = synthetic::floor(18.0, 3, 2, 0.9, 0.15, 0.05);
-    let params = PlannerParams::default();
-    let p = plan(&request(&map), &params).expect("plan");
-    assert_eq!(p.rooms.rooms.len(), 6, "rooms {:?}", p.rooms.rooms.len());
-    assert_eq!(p.wall_coverage, 1.0, "uncovered {:?}", p.uncovered.len());
-    assert!(p.uncovered.is_empty());
+/// The promises of a plan on `map`: every coverable wall cell seen (cast afresh), every
+/// reached room with a station, stations on reachable cells with the footprint clear, every
+/// station linked to the first through stations sharing the registration overlap (checked
+/// here from the stations' own views, not from the planner's bookkeeping), a tour from the
+/// start. `name` labels failures.
+fn check_promises(name: &str, map: &bimscan_maps::grid::OccupancyGrid, params: &PlannerParams) {
+    let p = plan(&request(map), params).expect("plan");
+    assert_eq!(
+        p.wall_coverage,
+        1.0,
+        "{name}: uncovered {:?}",
+        p.uncovered.len()
+    );
+    assert!(p.uncovered.is_empty(), "{name}");
     assert!(
         p.stats.rooms_without_station.is_empty(),
-        "{:?}",
+        "{name}: rooms without station {:?}",
         p.stats.rooms_without_station
     );
     assert!(
         p.stats.unregistered.is_empty(),
-        "unregistered {:?}",
+        "{name}: unregistered {:?}",
         p.stats.unregistered
     );
-    // No wall cell is unseeable on this floor: every one faces open room.
-    assert!(
-        p.unseeable.len() * 100 < p.stats.wall_cells,
-        "{}",
-        p.unseeable.len()
-    );
     // Stations stand on reachable cells with the footprint clear at their yaw.
-    let blocked = Mask::free(&map).not();
+    let blocked = Mask::free(map).not();
     let clearance = distance_transform(&blocked);
     let stencils = FootprintStencils::new(&p.detail.robot, map.geometry.resolution);
     for s in &p.stations {
-        assert!(p.detail.reachable.get(s.cell.0, s.cell.1), "{s:?}");
+        assert!(p.detail.reachable.get(s.cell.0, s.cell.1), "{name}: {s:?}");
         assert!(
             stencils
                 .clear_yaw(&blocked, &clearance, s.cell.0, s.cell.1)
                 .is_some(),
-            "{s:?}"
+            "{name}: {s:?}"
         );
     }
     // The coverage claimed is what the stations see, cast afresh.
@@ -66,10 +66,102 @@ fn a_six_room_floor_is_fully_covered_registered_and_reachable() {
         seen[id as usize] = true;
     }
     let n_wall = p.detail.targets.n_wall;
-    assert!((0..n_wall).all(|i| !p.detail.coverable[i] || seen[i]));
+    assert!(
+        (0..n_wall).all(|i| !p.detail.coverable[i] || seen[i]),
+        "{name}: a coverable wall cell is unseen"
+    );
+    // Registration: the stations' overlap graph is connected.
+    let floor_step = ((params.floor_sample_m / map.geometry.resolution).round() as usize).max(1);
+    let floor_area = (floor_step as f64 * map.geometry.resolution).powi(2);
+    let min_floor = (params.min_overlap_floor_m2 / floor_area).ceil() as usize;
+    let n = p.stations.len();
+    let linked = |a: usize, b: usize| {
+        let (sa, sb) = (cov.of(a), cov.of(b));
+        let (mut w, mut f) = (0usize, 0usize);
+        for id in sa {
+            if sb.binary_search(id).is_ok() {
+                if (*id as usize) < n_wall {
+                    w += 1;
+                } else {
+                    f += 1;
+                }
+            }
+        }
+        (w > 0 && w >= params.min_overlap_wall_cells) || (f > 0 && f >= min_floor)
+    };
+    let mut reached = vec![false; n];
+    let mut stack = vec![0usize];
+    if n > 0 {
+        reached[0] = true;
+    }
+    while let Some(a) = stack.pop() {
+        let next: Vec<usize> = (0..n).filter(|&b| !reached[b] && linked(a, b)).collect();
+        for b in next {
+            reached[b] = true;
+            stack.push(b);
+        }
+    }
+    let cut_off: Vec<&str> = (0..n)
+        .filter(|&i| !reached[i])
+        .map(|i| p.stations[i].id.as_str())
+        .collect();
+    assert!(
+        cut_off.is_empty(),
+        "{name}: stations without a registration chain {cut_off:?}"
+    );
     // The tour visits every station once and starts at the start.
-    assert_eq!(p.path.first(), Some(&p.start));
-    assert!(p.tour_length_m > 0.0);
+    assert_eq!(p.path.first(), Some(&p.start), "{name}");
+    assert!(p.tour_length_m > 0.0 || n < 2, "{name}");
+}
+
+#[test]
+fn a_six_room_floor_is_fully_covered_registered_and_reachable() {
+    let map = synthetic::floor(18.0, 3, 2, 0.9, 0.15, 0.05);
+    let params = PlannerParams::default();
+    let p = plan(&request(&map), &params).expect("plan");
+    assert_eq!(p.rooms.rooms.len(), 6, "rooms {:?}", p.rooms.rooms.len());
+    // No wall cell is unseeable on this floor: every one faces open room.
+    assert!(
+        p.unseeable.len() * 100 < p.stats.wall_cells,
+        "{}",
+        p.unseeable.len()
+    );
+    check_promises("synthetic 18 m 3x2", &map, &params);
+}
+
+/// Every storey of the shared IFC reference maps (IfcOpenShell's, `../shared/data/ifc/reference`):
+/// the same promises as on the synthetic floor (issue 5, "done when").
+#[test]
+fn every_shared_ifc_storey_is_covered_registered_and_reachable() {
+    let root =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/ifc/reference");
+    let mut maps = Vec::new();
+    for dir in std::fs::read_dir(&root)
+        .expect("shared reference maps")
+        .flatten()
+    {
+        for f in std::fs::read_dir(dir.path()).expect("model dir").flatten() {
+            let path = f.path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if name.ends_with(".yaml")
+                && !name.contains("_touched")
+                && !name.contains("_with_windows")
+            {
+                maps.push(path);
+            }
+        }
+    }
+    maps.sort();
+    assert!(
+        maps.len() >= 20,
+        "only {} reference storeys found",
+        maps.len()
+    );
+    let params = PlannerParams::default();
+    for path in &maps {
+        let map = bimscan_maps::grid::nav2::read_map(path).expect("reference map");
+        check_promises(&path.display().to_string(), &map, &params);
+    }
 }
 
 #[test]

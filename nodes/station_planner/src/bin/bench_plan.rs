@@ -107,17 +107,21 @@ fn run(
     let s = &p.stats;
     let ms = |v: [f64; 6]| v.map(|x| (x * 1000.0).round() as i64);
     println!(
-        "{name:<48} {:>5}x{:<5} {:>6.3} s (cpu {:>6.3} s)  stations {:>3}  rooms {:>3}  wall {:>6.2} %  floor {:>5.1} %  unseeable {:>4}  unreg {}  cand {:>5}  stage ms {:?} cpu ms {:?}  peak {:.0} MB",
+        "{name:<48} {:>5}x{:<5} {:>6.3} s (cpu {:>6.3} s)  stations {:>3}  rooms {:>3} (reached {:>3}, no station {})  wall {:>6.2} %  floor {:>5.1} %  unseeable {:>4}  unreg {} (bridges {}, route cand {})  cand {:>5}  stage ms {:?} cpu ms {:?}  peak {:.0} MB",
         grid.geometry.width,
         grid.geometry.height,
         best,
         best_cpu,
         p.stations.len(),
         p.rooms.rooms.len(),
+        s.rooms_reached,
+        s.rooms_without_station.len(),
         100.0 * p.wall_coverage,
         100.0 * p.floor_coverage,
         p.unseeable.len(),
         s.unregistered.len(),
+        s.bridges,
+        s.route_candidates,
         s.candidates,
         ms(stage),
         ms(stage_cpu),
