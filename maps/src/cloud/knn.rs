@@ -108,6 +108,109 @@ impl KnnTable {
     pub fn is_empty(&self) -> bool {
         self.indices.is_empty()
     }
+
+    /// Fails unless the table has one row per point of a cloud of `points` points and, when
+    /// the cloud has more than `need` points, rows of at least `need` entries (`what` names the
+    /// stage asking, for the message).
+    pub fn check_rows(&self, points: usize, need: usize, what: &str) -> CloudResult<()> {
+        if self.len() != points || self.sq_dists.len() != self.indices.len() {
+            return Err(CloudError::param(
+                "table",
+                format!(
+                    "{what}: the k-NN table has {} rows ({} distances), the cloud {points} points",
+                    self.len(),
+                    self.sq_dists.len()
+                ),
+            ));
+        }
+        if self.k < need.min(points) {
+            return Err(CloudError::param(
+                "table",
+                format!(
+                    "{what}: needs {need} neighbours per point, the k-NN table has {}",
+                    self.k
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The table of the cloud with the points where `keep` is false removed (as by
+    /// [`PointCloud::retain_mask`](super::PointCloud::retain_mask)): their rows go, they are
+    /// dropped from every other row (the rest of the row moves up; the row is padded at its
+    /// end with `u32::MAX` / infinity), and indices are renumbered to the kept cloud.
+    ///
+    /// This is how one k-NN pass serves a filter and the stages after it. It is exact for a
+    /// point none of whose neighbours was removed; a point next to a removed one has one
+    /// neighbour fewer (its `k`-th neighbour in the filtered cloud is not looked up), which for
+    /// outlier filters (a few removed points, mostly far from the surface) changes normals and
+    /// region growing only at those points.
+    pub fn retain(&self, keep: &[bool]) -> CloudResult<KnnTable> {
+        let n = self.len();
+        if keep.len() != n {
+            return Err(CloudError::AttributeLength {
+                name: "keep mask",
+                found: keep.len(),
+                points: n,
+            });
+        }
+        let k = self.k;
+        let mut renumber = vec![u32::MAX; n];
+        let mut kept = 0u32;
+        for (r, &kp) in renumber.iter_mut().zip(keep) {
+            if kp {
+                *r = kept;
+                kept += 1;
+            }
+        }
+        let rows: Vec<u32> = (0..n as u32).filter(|&i| keep[i as usize]).collect();
+        let mut indices = vec![u32::MAX; rows.len() * k];
+        let mut sq_dists = vec![f32::INFINITY; rows.len() * k];
+        if k > 0 {
+            indices
+                .par_chunks_mut(k)
+                .zip(sq_dists.par_chunks_mut(k))
+                .zip(rows.par_iter())
+                .for_each(|((ix, d), &i)| {
+                    let mut w = 0;
+                    for (&j, &dist) in self
+                        .row(i as usize)
+                        .iter()
+                        .zip(self.row_sq_dists(i as usize))
+                    {
+                        if j == u32::MAX {
+                            break;
+                        }
+                        let r = renumber[j as usize];
+                        if r != u32::MAX {
+                            ix[w] = r;
+                            d[w] = dist;
+                            w += 1;
+                        }
+                    }
+                });
+        }
+        Ok(KnnTable {
+            k,
+            indices,
+            sq_dists,
+        })
+    }
+}
+
+/// The `k` nearest neighbours of every point of `points` (itself first), as a table in cloud
+/// order: the same table as `KnnIndex::build(points)?.self_table(k, None)`, computed the
+/// fastest way available. Build it once with the largest `k` any later stage needs and pass it
+/// to the `*_from_table` stages ([`statistical_outliers_from_table`], [`radius_outliers_from_table`],
+/// [`estimate_normals_from_table`], [`region_growing_from_table`]); after a filter,
+/// [`KnnTable::retain`] gives the table of the kept points.
+///
+/// [`statistical_outliers_from_table`]: super::filters::statistical_outliers_from_table
+/// [`radius_outliers_from_table`]: super::filters::radius_outliers_from_table
+/// [`estimate_normals_from_table`]: super::normals::estimate_normals_from_table
+/// [`region_growing_from_table`]: super::region_growing::region_growing_from_table
+pub fn self_knn_table(points: &[Point3<f32>], k: usize) -> CloudResult<KnnTable> {
+    Ok(KnnIndex::build(points)?.self_table(k, None))
 }
 
 /// Spreads the low 21 bits of `v` to every third bit.

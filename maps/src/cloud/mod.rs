@@ -14,6 +14,7 @@
 //! | E57 | [`io::e57::read_e57`]: all scans, poses applied, spherical→cartesian; scanner positions in `LoadReport::scan_origins` |
 //! | LAS/LAZ | [`io::las::read_las`]; large coordinates shifted, shift in `LoadReport::origin_shift` |
 //! | k-NN | [`KnnIndex::build`], [`KnnIndex::nearest`], [`KnnIndex::within_radius`], [`KnnIndex::batch_nearest`] → [`KnnTable`] |
+//! | one k-NN pass for several stages | [`knn::self_knn_table`] (k = the largest any stage needs) → [`KnnTable`]; [`filters::statistical_outliers_from_table`], [`filters::radius_outliers_from_table`] use its first columns; [`KnnTable::retain`] drops the filtered points; then [`normals::estimate_normals_from_table`], [`region_growing::region_growing_from_table`] |
 //! | normals + curvature | [`normals::estimate_normals`] with [`normals::NormalParams`] → [`normals::Normals`] (curvature = λ0/(λ0+λ1+λ2)) |
 //! | region growing | [`region_growing::region_growing`] with [`region_growing::RegionGrowingParams`] → [`region_growing::Segmentation`] (labels, -1 = none; segments as index lists) |
 //! | plane fit | [`plane::fit_plane`], [`plane::fit_plane_subset`], [`plane::fit_plane_robust`] → [`plane::PlaneFit`] (`n·x + d = 0`, rms, eigenvalues, inliers) |
@@ -42,7 +43,7 @@ pub mod tiles;
 pub mod voxel;
 
 pub use error::{CloudError, CloudResult};
-pub use knn::{KnnIndex, KnnTable, Neighbour};
+pub use knn::{self_knn_table, KnnIndex, KnnTable, Neighbour};
 
 use nalgebra::Point3;
 

@@ -1,7 +1,7 @@
 //! Surface normals and curvature by PCA over each point's neighbourhood (k nearest, optionally
 //! capped by a radius), in parallel. Curvature is the surface variation λ0/(λ0+λ1+λ2).
 
-use super::knn::KnnIndex;
+use super::knn::{KnnIndex, KnnTable};
 use super::pca::{eigen_symmetric, Moments};
 use super::{CloudError, CloudResult};
 use nalgebra::{Point3, Vector3};
@@ -130,6 +130,44 @@ pub fn estimate_normals(
     let (normals, curvature) = per_point
         .par_iter()
         .map(|v| (Vector3::new(v[0], v[1], v[2]), v[3]))
+        .unzip();
+    Ok(Normals { normals, curvature })
+}
+
+/// [`estimate_normals`] from a precomputed self k-NN table of the same points
+/// ([`super::knn::self_knn_table`], or one passed through [`KnnTable::retain`] after a
+/// filter): each point's first `params.k` entries (padding skipped, `params.radius` applied to
+/// the stored distances). On an unfiltered table the result is that of [`estimate_normals`].
+pub fn estimate_normals_from_table(
+    points: &[Point3<f32>],
+    table: &KnnTable,
+    params: &NormalParams,
+) -> CloudResult<Normals> {
+    params.validate()?;
+    table.check_rows(points.len(), params.k, "normals")?;
+    let use_k = params.k.min(table.k);
+    let r2 = params.radius.map_or(f32::INFINITY, |r| r * r);
+    let (normals, curvature) = (0..points.len())
+        .into_par_iter()
+        .with_min_len(2048)
+        .map(|i| {
+            let q = points[i];
+            let row = &table.row(i)[..use_k];
+            let d = &table.row_sq_dists(i)[..use_k];
+            let nbs = row
+                .iter()
+                .zip(d)
+                .take_while(|(&j, _)| j != u32::MAX)
+                .filter(|(_, &d)| d <= r2)
+                .map(|(&j, _)| points[j as usize]);
+            let (mut normal, curv) = normal_from_points(q, nbs);
+            if let Some(v) = params.viewpoint {
+                if normal.dot(&(v - q)) < 0.0 {
+                    normal = -normal;
+                }
+            }
+            (normal, curv)
+        })
         .unzip();
     Ok(Normals { normals, curvature })
 }

@@ -9,7 +9,7 @@
 //! variable and never stops growth; here a high-curvature point joins but never expands, which
 //! is what stops regions at edges and fillets (tested).
 
-use super::knn::KnnIndex;
+use super::knn::{KnnIndex, KnnTable};
 use super::normals::Normals;
 use super::{CloudError, CloudResult};
 use nalgebra::Point3;
@@ -131,6 +131,35 @@ pub fn region_growing(
     Ok(grow(points, normals, &neighbours, k, params))
 }
 
+/// [`region_growing`] from a precomputed self k-NN table of the same points
+/// ([`super::knn::self_knn_table`], or one passed through [`KnnTable::retain`] after a
+/// filter) with at least `params.k` columns; only the first `params.k` of each row are used.
+/// On an unfiltered table the result is that of [`region_growing`].
+pub fn region_growing_from_table(
+    points: &[Point3<f32>],
+    normals: &Normals,
+    table: &KnnTable,
+    params: &RegionGrowingParams,
+) -> CloudResult<Segmentation> {
+    params.validate()?;
+    let n = points.len();
+    if normals.len() != n {
+        return Err(CloudError::param(
+            "normals",
+            format!("normals ({}) must match the {n} points", normals.len()),
+        ));
+    }
+    table.check_rows(n, params.k, "region growing")?;
+    Ok(grow_strided(
+        points,
+        normals,
+        &table.indices,
+        table.k,
+        params.k.min(table.k),
+        params,
+    ))
+}
+
 /// Region growing over precomputed neighbour lists (`k` per point, `u32::MAX` padding).
 pub fn grow(
     points: &[Point3<f32>],
@@ -139,7 +168,20 @@ pub fn grow(
     k: usize,
     params: &RegionGrowingParams,
 ) -> Segmentation {
+    grow_strided(points, normals, neighbours, k, k, params)
+}
+
+/// [`grow`] over rows of `stride` neighbours of which the first `k` are used.
+pub fn grow_strided(
+    points: &[Point3<f32>],
+    normals: &Normals,
+    neighbours: &[u32],
+    stride: usize,
+    k: usize,
+    params: &RegionGrowingParams,
+) -> Segmentation {
     let n = points.len();
+    let k = k.min(stride);
     let cos_th = params.theta_th_deg.to_radians().cos();
     let mut order: Vec<u32> = (0..n as u32)
         .filter(|&i| normals.curvature[i as usize].is_finite())
@@ -176,7 +218,7 @@ pub fn grow(
             } else {
                 seed_normal
             };
-            for &nb in &neighbours[cur * k..(cur + 1) * k] {
+            for &nb in &neighbours[cur * stride..cur * stride + k] {
                 let j = nb as usize;
                 if nb == u32::MAX || labels[j] != FREE {
                     continue;

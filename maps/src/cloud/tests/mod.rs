@@ -6,3 +6,4 @@ mod io_formats;
 mod io_ply;
 mod knn_normals;
 mod segmentation;
+mod shared_table;

@@ -1,0 +1,174 @@
+//! One k-NN table for several stages: the `*_from_table` stages agree with the index-based
+//! ones, and `KnnTable::retain` renumbers rows as `retain_mask` renumbers points.
+
+use super::common::{noisy_plane, rng};
+use crate::cloud::filters::{
+    radius_outliers, radius_outliers_from_table, statistical_outliers,
+    statistical_outliers_from_table, StatisticalParams,
+};
+use crate::cloud::normals::{estimate_normals, estimate_normals_from_table, NormalParams};
+use crate::cloud::region_growing::{
+    region_growing, region_growing_from_table, RegionGrowingParams,
+};
+use crate::cloud::{self_knn_table, KnnIndex, PointCloud};
+use nalgebra::{Point3, Vector3};
+use rand::Rng;
+
+/// Two noisy planes at a right angle, a cylinder, some scattered outliers and exact duplicates.
+pub(super) fn mixed_scene(seed: u64) -> Vec<Point3<f32>> {
+    let mut r = rng(seed);
+    let mut pts = noisy_plane(
+        &mut r,
+        12_000,
+        Point3::origin(),
+        Vector3::new(2.0, 0.0, 0.0),
+        Vector3::new(0.0, 2.0, 0.0),
+        0.002,
+    );
+    pts.extend(noisy_plane(
+        &mut r,
+        6_000,
+        Point3::origin(),
+        Vector3::new(2.0, 0.0, 0.0),
+        Vector3::new(0.0, 0.0, 1.0),
+        0.002,
+    ));
+    for _ in 0..4_000 {
+        let (t, a): (f32, f32) = (r.gen(), r.gen_range(0.0..std::f32::consts::TAU));
+        pts.push(Point3::new(
+            0.3 + 1.4 * t,
+            1.0 + 0.1 * a.cos(),
+            0.5 + 0.1 * a.sin(),
+        ));
+    }
+    for _ in 0..150 {
+        pts.push(Point3::new(
+            r.gen_range(-1.0..3.0),
+            r.gen_range(-1.0..3.0),
+            r.gen_range(0.1..2.0),
+        ));
+    }
+    for i in (0..pts.len()).step_by(997) {
+        pts.push(pts[i]);
+    }
+    pts
+}
+
+#[test]
+fn stages_from_one_table_match_the_index_based_stages() {
+    let pts = mixed_scene(21);
+    let index = KnnIndex::build(&pts).unwrap();
+    let table = self_knn_table(&pts, 16).unwrap();
+    assert_eq!((table.k, table.len()), (16, pts.len()));
+    let want = index.self_table(16, None);
+    assert_eq!(table.indices, want.indices);
+    assert_eq!(table.sq_dists, want.sq_dists);
+
+    let sp = StatisticalParams {
+        k: 12,
+        std_mul: 1.0,
+    };
+    let a = statistical_outliers(&pts, &index, &sp).unwrap();
+    let b = statistical_outliers_from_table(&table, &sp).unwrap();
+    assert_eq!(a, b);
+    assert!(a.removed > 100, "{} removed", a.removed);
+    let a = radius_outliers(&pts, &index, 0.03, 5).unwrap();
+    let b = radius_outliers_from_table(&table, 0.03, 5).unwrap();
+    assert_eq!(a, b);
+
+    let np = NormalParams {
+        k: 16,
+        ..Default::default()
+    };
+    let na = estimate_normals(&pts, &index, &np).unwrap();
+    let nb = estimate_normals_from_table(&pts, &table, &np).unwrap();
+    // Same neighbours in the same order: bit-identical PCA.
+    assert_eq!(format!("{na:?}"), format!("{nb:?}"));
+    let np10 = NormalParams {
+        k: 10,
+        radius: Some(0.02),
+        viewpoint: Some(Point3::new(1.0, 1.0, 3.0)),
+    };
+    let na = estimate_normals(&pts, &index, &np10).unwrap();
+    let nb = estimate_normals_from_table(&pts, &table, &np10).unwrap();
+    assert_eq!(format!("{na:?}"), format!("{nb:?}"));
+
+    let rp = RegionGrowingParams {
+        k: 12,
+        theta_th_deg: 5.0,
+        curvature_th: 0.05,
+        min_size: 50,
+        ..Default::default()
+    };
+    let normals = estimate_normals(&pts, &index, &np).unwrap();
+    let sa = region_growing(&pts, &normals, &index, &rp).unwrap();
+    let sb = region_growing_from_table(&pts, &normals, &table, &rp).unwrap();
+    assert_eq!(sa, sb);
+    assert!(sa.segments.len() >= 3, "{} segments", sa.segments.len());
+}
+
+#[test]
+fn retained_table_is_the_filtered_clouds_table_except_next_to_removed_points() {
+    let pts = mixed_scene(22);
+    let table = self_knn_table(&pts, 16).unwrap();
+    let sor = statistical_outliers_from_table(
+        &table,
+        &StatisticalParams {
+            k: 12,
+            std_mul: 1.0,
+        },
+    )
+    .unwrap();
+    let kept = table.retain(&sor.keep).unwrap();
+    let mut cloud = PointCloud::from_points(pts.clone());
+    cloud.retain_mask(&sor.keep).unwrap();
+    assert_eq!((kept.k, kept.len()), (16, cloud.len()));
+    let exact = self_knn_table(&cloud.points, 16).unwrap();
+    let mut same = 0;
+    for i in 0..cloud.len() {
+        let row = kept.row(i);
+        let valid = row.iter().take_while(|&&j| j != u32::MAX).count();
+        // A shortened row is the exact row's prefix; padding only at the end.
+        assert!(row[valid..].iter().all(|&j| j == u32::MAX));
+        assert_eq!(row[..valid], exact.row(i)[..valid], "row {i}");
+        for (&j, &d) in row[..valid].iter().zip(kept.row_sq_dists(i)) {
+            assert_eq!(
+                (cloud.points[j as usize] - cloud.points[i]).norm_squared(),
+                d
+            );
+        }
+        same += usize::from(valid == 16);
+    }
+    // Outliers are few and mostly far from the surface: almost every row is untouched.
+    assert!(
+        same * 100 >= cloud.len() * 98,
+        "{same} of {} rows whole",
+        cloud.len()
+    );
+    // Stages accept the retained table.
+    let normals = estimate_normals_from_table(&cloud.points, &kept, &NormalParams::default());
+    assert!(normals.unwrap().valid_count() > cloud.len() * 99 / 100);
+}
+
+#[test]
+fn tables_of_the_wrong_shape_are_refused_by_name() {
+    let pts = mixed_scene(23);
+    let table = self_knn_table(&pts, 8).unwrap();
+    let e = statistical_outliers_from_table(
+        &table,
+        &StatisticalParams {
+            k: 12,
+            std_mul: 1.0,
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("needs 13 neighbours"), "{e}");
+    let e = estimate_normals_from_table(&pts[1..], &table, &NormalParams::default()).unwrap_err();
+    assert!(e.to_string().contains("rows"), "{e}");
+    assert!(table.retain(&[true; 3]).is_err());
+    // Tiny and empty clouds: rows as long as the cloud allows.
+    let small = self_knn_table(&pts[..3], 16).unwrap();
+    assert_eq!(small.k, 3);
+    assert!(statistical_outliers_from_table(&small, &StatisticalParams::default()).is_ok());
+    assert!(self_knn_table(&[], 16).unwrap().is_empty());
+}
