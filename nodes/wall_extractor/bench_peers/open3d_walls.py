@@ -1,6 +1,7 @@
 """Open3D side of the wall benchmark: planar patches (Open3D's detect_planar_patches, the
 robust planar-patch detector of Araujo & Oliveira 2020) on the same cloud, after the same
-3 cm voxel level of detail and k=16 normals as bench_walls. One JSON line per stage.
+3 cm voxel level of detail and k=16 normals as bench_walls. One JSON line per stage, with wall
+time and process CPU time (user + system of all threads).
 usage: open3d_walls.py room.ply [leaf_m (0 = full cloud)]"""
 import json, resource, sys, time
 
@@ -14,13 +15,13 @@ n_in = 0
 
 
 def stage(name, f):
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     out = f()
-    s = time.perf_counter() - t
+    s, c = time.perf_counter() - t, time.process_time() - c
     # ru_maxrss is the process peak so far (kB); Python cannot reset it per stage.
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(json.dumps({"tool": "open3d", "variant": variant, "n": n_in, "stage": name,
-                      "seconds": round(s, 3), "peak_rss_mb_so_far": round(peak), "out": out}), flush=True)
+                      "seconds": round(s, 3), "cpu_seconds": round(c, 3), "peak_rss_mb_so_far": round(peak), "out": out}), flush=True)
 
 
 pcd = None

@@ -1,12 +1,14 @@
 // PCL side of the wall benchmark: the plane-extraction stages of bench_walls on the same
 // cloud and with the same parameters (optional 3 cm voxel level of detail, normals k=16,
 // region growing k=16, 4 deg, curvature 0.02, min 150 points). Prints one JSON line per
-// stage with wall time and peak resident memory.
+// stage with wall time, process CPU time (user + system of all threads, getrusage) and peak
+// resident memory.
 // usage: pcl_walls room.pcd [threads] [leaf_m (0 = full cloud)]
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <sys/resource.h>
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
@@ -22,16 +24,23 @@ static double peak_rss_mb() {
   return -1;
 }
 static void reset_peak() { std::ofstream("/proc/self/clear_refs") << "5"; }
+static double cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_utime.tv_usec * 1e-6 + u.ru_stime.tv_sec + u.ru_stime.tv_usec * 1e-6;
+}
 
 static size_t n_in = 0;
 static std::string variant;
 template <class F> static void stage(const char *name, F f) {
   reset_peak();
   auto t = std::chrono::steady_clock::now();
+  double c = cpu_s();
   std::string out = f();
   double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-  std::printf("{\"tool\": \"pcl\", \"variant\": \"%s\", \"n\": %zu, \"stage\": \"%s\", \"seconds\": %.3f, \"peak_rss_mb\": %.0f, \"out\": \"%s\"}\n",
-              variant.c_str(), n_in, name, s, peak_rss_mb(), out.c_str());
+  c = cpu_s() - c;
+  std::printf("{\"tool\": \"pcl\", \"variant\": \"%s\", \"n\": %zu, \"stage\": \"%s\", \"seconds\": %.3f, \"cpu_seconds\": %.3f, \"peak_rss_mb\": %.0f, \"out\": \"%s\"}\n",
+              variant.c_str(), n_in, name, s, c, peak_rss_mb(), out.c_str());
   std::fflush(stdout);
 }
 

@@ -9,8 +9,10 @@
 //! the node's service), [`ros`] turns an inspection into messages and markers. [`sim`]
 //! builds known-answer rooms and scans them.
 
+pub mod clock;
 pub mod flatness;
 pub mod geometry;
+pub mod lod;
 pub mod matching;
 pub mod output;
 pub mod plane;
@@ -24,8 +26,10 @@ pub use nalgebra;
 
 use bimscan_maps::cloud::{CloudError, PointCloud};
 use nalgebra::{Isometry3, Point3};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::clock::{Clock, StageTime};
 use crate::flatness::{FlatnessParams, WallFlatness};
 use crate::geometry::{GeometryParams, WallDims, WallInput, Wireframe};
 use crate::matching::{DesignFace, MatchParams, ScannedWall};
@@ -195,15 +199,17 @@ pub struct WallReport {
     pub points: usize,
 }
 
-/// Stage timings (seconds).
+/// Stage wall and CPU times.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Timings {
+    /// Checking the input.
+    pub check: StageTime,
     /// Segmentation stages.
     pub segment: SegmentTimings,
     /// Flatness of all walls.
-    pub flatness_s: f64,
+    pub flatness: StageTime,
     /// Matching, dimensions, wireframe.
-    pub match_dims_s: f64,
+    pub match_dims: StageTime,
 }
 
 /// Result of a wall inspection.
@@ -235,16 +241,18 @@ pub fn inspect(
     scan_to_map: &Isometry3<f64>,
     params: &InspectParams,
 ) -> Result<Inspection, Error> {
+    let mut clock = Clock::start();
     let bad = cloud
         .points
-        .iter()
+        .par_iter()
         .filter(|p| !p.iter().all(|c| c.is_finite()))
         .count();
     if bad > 0 {
         return Err(Error::NonFinite(bad));
     }
+    let check = clock.lap();
     let (planes, seg_timings) = segment::extract_planes(cloud, &params.segment)?;
-    let t = std::time::Instant::now();
+    let mut clock = Clock::start();
     let pick = |c: PlaneClass| planes.iter().find(|p| p.class == c).map(|p| p.plane);
     let (floor, ceiling) = (pick(PlaneClass::Floor), pick(PlaneClass::Ceiling));
     // Walls and their flatness, kept together: a wall whose surface grid cannot be built
@@ -261,9 +269,8 @@ pub fn inspect(
             flatness::measure(&pts, &w.plane, &params.flatness).map(|f| (w, f))
         })
         .unzip();
-    let flatness_s = t.elapsed().as_secs_f64();
+    let flatness = clock.lap();
 
-    let t = std::time::Instant::now();
     let inputs: Vec<WallInput> = walls
         .iter()
         .zip(&flat)
@@ -313,7 +320,7 @@ pub fn inspect(
     unseen.sort();
     unseen.dedup();
     unseen.retain(|id| !reports.iter().any(|r| r.bim_id.as_deref() == Some(id)));
-    let match_dims_s = t.elapsed().as_secs_f64();
+    let match_dims = clock.lap();
     Ok(Inspection {
         walls: reports,
         floor,
@@ -325,9 +332,10 @@ pub fn inspect(
             .filter(|p| p.class == PlaneClass::Other)
             .count(),
         timings: Timings {
+            check,
             segment: seg_timings,
-            flatness_s,
-            match_dims_s,
+            flatness,
+            match_dims,
         },
     })
 }

@@ -357,10 +357,14 @@ fn report_html(
         let _ = write!(h, "<p>Wall {i}: blue = recessed, red = proud, full colour = ±{s:.1} mm</p><img src=\"heatmap_wall_{i:02}.png\">");
     }
     let t = &ins.timings;
+    let sg = &t.segment;
     let _ = write!(
         h,
-        "<h2>Timings</h2><p>voxel {:.2} s, normals {:.2} s, region growing {:.2} s, classify {:.2} s, assign {:.2} s, flatness {:.2} s, match+dims {:.3} s; {} LoD points, {} regions</p></body></html>",
-        t.segment.voxel_s, t.segment.normals_s, t.segment.region_growing_s, t.segment.classify_s, t.segment.assign_s, t.flatness_s, t.match_dims_s, t.segment.lod_points, t.segment.regions
+        "<h2>Timings (wall / CPU s)</h2><p>voxel {:.2} / {:.2}, k-NN {:.2} / {:.2}, normals {:.2} / {:.2}, region growing {:.2} / {:.2}, classify {:.2} / {:.2}, assign {:.2} / {:.2}, refit {:.2} / {:.2}, flatness {:.2} / {:.2}, match+dims {:.3} / {:.3}; {} LoD points, {} regions</p></body></html>",
+        sg.voxel.wall_s, sg.voxel.cpu_s, sg.knn.wall_s, sg.knn.cpu_s, sg.normals.wall_s, sg.normals.cpu_s,
+        sg.region_growing.wall_s, sg.region_growing.cpu_s, sg.classify.wall_s, sg.classify.cpu_s,
+        sg.assign.wall_s, sg.assign.cpu_s, sg.refit.wall_s, sg.refit.cpu_s, t.flatness.wall_s,
+        t.flatness.cpu_s, t.match_dims.wall_s, t.match_dims.cpu_s, sg.lod_points, sg.regions
     );
     h
 }

@@ -1,6 +1,7 @@
 //! Planes `n·x + d = 0` in f64 and their total-least-squares fits.
 
 use nalgebra::{Matrix3, Point3, Vector3};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// An oriented plane `normal·x + d = 0` with a unit normal.
@@ -167,22 +168,45 @@ pub fn fit_plane<'a>(points: impl IntoIterator<Item = &'a Point3<f64>>) -> Optio
     m.fit()
 }
 
-/// Robust total-least-squares fit: fits, drops points farther than `k_sigma` times the
-/// robust residual scale (at least `min_band`), refits; a few rounds. Returns the fit and the
-/// indices (into `points`) of the inliers kept.
+/// Moments of `points[i]` for `i` in `subset` about its first point, summed in fixed chunks
+/// in parallel and merged in chunk order (the same sums whatever the thread count; one chunk,
+/// and so the plain sequential sum, below 32 768 points).
+fn subset_moments(points: &[Point3<f32>], subset: &[u32]) -> Moments {
+    const CHUNK: usize = 1 << 15;
+    let reference = subset
+        .first()
+        .map_or_else(Vector3::zeros, |&i| points[i as usize].coords.cast());
+    let parts: Vec<Moments> = subset
+        .par_chunks(CHUNK)
+        .map(|c| {
+            let mut m = Moments::new(reference);
+            for &i in c {
+                m.add(&points[i as usize].coords.cast());
+            }
+            m
+        })
+        .collect();
+    parts
+        .iter()
+        .fold(Moments::new(reference), |a, b| a.merge(b))
+}
+
+/// Robust total-least-squares fit of the points `points[i]`, `i` in `subset` (computed in
+/// f64): fits, drops points farther than `k_sigma` times the robust residual scale (at least
+/// `min_band`), refits; a few rounds. Returns the fit and the inliers kept (a subsequence of
+/// `subset`). Parallel inside, so one plane of millions of points does not hold up the rest.
 pub fn fit_plane_robust(
-    points: &[Point3<f64>],
+    points: &[Point3<f32>],
+    subset: &[u32],
     k_sigma: f64,
     min_band: f64,
     rounds: usize,
-) -> Option<(PlaneFit, Vec<usize>)> {
-    let mut keep: Vec<usize> = (0..points.len()).collect();
-    let mut fit = fit_plane(points)?;
+) -> Option<(PlaneFit, Vec<u32>)> {
+    let mut keep: Vec<u32> = subset.to_vec();
+    let mut fit = subset_moments(points, &keep).fit()?;
     for _ in 0..rounds {
-        let mut abs: Vec<f64> = keep
-            .iter()
-            .map(|&i| fit.plane.signed_distance(&points[i]).abs())
-            .collect();
+        let residual = |i: u32| fit.plane.signed_distance(&points[i as usize].cast()).abs();
+        let mut abs: Vec<f64> = keep.par_iter().map(|&i| residual(i)).collect();
         if abs.is_empty() {
             return None;
         }
@@ -190,10 +214,13 @@ pub fn fit_plane_robust(
         let (_, median, _) = abs.select_nth_unstable_by(mid, f64::total_cmp);
         // 1.4826 * MAD of a zero-centred residual is the Gaussian sigma.
         let band = (k_sigma * 1.4826 * *median).max(min_band);
-        let next: Vec<usize> = (0..points.len())
-            .filter(|&i| fit.plane.signed_distance(&points[i]).abs() <= band)
+        drop(abs);
+        let next: Vec<u32> = subset
+            .par_iter()
+            .copied()
+            .filter(|&i| residual(i) <= band)
             .collect();
-        let refit = fit_plane(next.iter().map(|&i| &points[i]))?;
+        let refit = subset_moments(points, &next).fit()?;
         let stable = next.len() == keep.len();
         keep = next;
         fit = refit;
@@ -247,8 +274,10 @@ mod tests {
             .map(|i| Point3::new((i % 30) as f64 * 0.05, (i / 30) as f64 * 0.05, 2.0))
             .collect();
         pts.extend((0..50).map(|i| Point3::new(i as f64 * 0.02, 0.5, 2.3)));
-        let (fit, keep) = fit_plane_robust(&pts, 3.0, 0.005, 5).unwrap();
-        assert_eq!(keep.len(), 900);
+        let pts: Vec<Point3<f32>> = pts.iter().map(|p| p.cast()).collect();
+        let all: Vec<u32> = (0..pts.len() as u32).collect();
+        let (fit, keep) = fit_plane_robust(&pts, &all, 3.0, 0.005, 5).unwrap();
+        assert_eq!(keep, (0..900).collect::<Vec<u32>>());
         assert!((fit.plane.normal.z.abs() - 1.0).abs() < 1e-12);
         assert!((fit.centroid.z - 2.0).abs() < 1e-12);
     }

@@ -1,20 +1,22 @@
 //! Planes from a room cloud and their classification into walls, floor, ceiling and other.
 //!
-//! Segmentation runs on a voxel level of detail (normals, region growing and robust refits
-//! from `bimscan_maps::cloud`), coplanar pieces of one face (split by a door, a pillar or an
-//! occluding cabinet) are merged, and the full-resolution points are then given back to the
-//! plane whose level-of-detail neighbour they are next to, so flatness sees every point.
+//! Segmentation runs on a voxel level of detail ([`crate::lod`]; one k-NN table from
+//! `bimscan_maps::cloud` serves normals and region growing, then robust refits), coplanar
+//! pieces of one face (split by a door, a pillar or an occluding cabinet) are merged, and the
+//! full-resolution points are then given back to the plane of their voxel's level-of-detail
+//! point, so flatness sees every point.
 //! Door reveals (narrow), furniture faces (low) and tilted planes never become walls.
 
-use bimscan_maps::cloud::normals::{estimate_normals, NormalParams};
-use bimscan_maps::cloud::region_growing::{region_growing, RegionGrowingParams};
-use bimscan_maps::cloud::voxel::{voxel_downsample, VoxelParams};
-use bimscan_maps::cloud::{KnnIndex, PointCloud};
+use bimscan_maps::cloud::normals::{estimate_normals_from_table, NormalParams};
+use bimscan_maps::cloud::region_growing::{region_growing_from_table, RegionGrowingParams};
+use bimscan_maps::cloud::{self_knn_table, PointCloud};
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::clock::{Clock, StageTime};
 use crate::flatness::WallFrame;
+use crate::lod::{voxel_lod, Lod};
 use crate::plane::{fit_plane_robust, Plane};
 use crate::Error;
 
@@ -100,19 +102,23 @@ pub struct ExtractedPlane {
     pub extent: [f64; 4],
 }
 
-/// Timings of the segmentation stages (seconds).
+/// Wall and CPU time of the segmentation stages.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SegmentTimings {
-    /// Voxel level of detail.
-    pub voxel_s: f64,
-    /// k-NN index and normals.
-    pub normals_s: f64,
-    /// Region growing.
-    pub region_growing_s: f64,
+    /// Voxel level of detail (with every point's voxel).
+    pub voxel: StageTime,
+    /// k-NN index and the one neighbour table normals and region growing share.
+    pub knn: StageTime,
+    /// Normals and curvature from the table.
+    pub normals: StageTime,
+    /// Region growing over the table.
+    pub region_growing: StageTime,
     /// Refits, merging, classification.
-    pub classify_s: f64,
+    pub classify: StageTime,
     /// Full-resolution point assignment.
-    pub assign_s: f64,
+    pub assign: StageTime,
+    /// Robust refits on the full-resolution points.
+    pub refit: StageTime,
     /// Points in the level of detail.
     pub lod_points: usize,
     /// Regions grown.
@@ -131,39 +137,32 @@ pub fn extract_planes(
     params: &SegmentParams,
 ) -> Result<(Vec<ExtractedPlane>, SegmentTimings), Error> {
     let mut timings = SegmentTimings::default();
-    let t = std::time::Instant::now();
-    let voxels = voxel_downsample(
-        cloud,
-        &VoxelParams {
-            size: Some(params.voxel),
-            point_count: None,
-        },
-    )?;
-    let (lod, voxel_size) = (voxels.cloud, voxels.size);
-    timings.voxel_s = t.elapsed().as_secs_f64();
-    timings.lod_points = lod.len();
-    if lod.len() < params.min_region {
+    let mut clock = Clock::start();
+    let lod = voxel_lod(&cloud.points, params.voxel)?;
+    timings.voxel = clock.lap();
+    timings.lod_points = lod.points.len();
+    if lod.points.len() < params.min_region {
         return Err(Error::TooFewPoints {
             stage: "voxel level of detail",
-            points: lod.len(),
+            points: lod.points.len(),
             needed: params.min_region,
         });
     }
 
-    let t = std::time::Instant::now();
-    let index = KnnIndex::build(&lod.points)?;
-    let normals = estimate_normals(
+    // One k-NN pass (maps' shared table): the same neighbour rows serve normals and region
+    // growing, which would otherwise each query a tree for every point.
+    let table = self_knn_table(&lod.points, params.k)?;
+    timings.knn = clock.lap();
+    let normals = estimate_normals_from_table(
         &lod.points,
-        &index,
+        &table,
         &NormalParams {
             k: params.k,
             radius: None,
             viewpoint: None,
         },
     )?;
-    timings.normals_s = t.elapsed().as_secs_f64();
-
-    let t = std::time::Instant::now();
+    timings.normals = clock.lap();
     let rg = RegionGrowingParams {
         k: params.k,
         theta_th_deg: params.theta_deg,
@@ -173,18 +172,17 @@ pub fn extract_planes(
         min_size: params.min_region,
         max_size: usize::MAX,
     };
-    let seg = region_growing(&lod.points, &normals, &index, &rg)?;
-    timings.region_growing_s = t.elapsed().as_secs_f64();
+    let seg = region_growing_from_table(&lod.points, &normals, &table, &rg)?;
+    drop(table);
+    timings.region_growing = clock.lap();
     timings.regions = seg.segments.len();
 
-    let t = std::time::Instant::now();
     let lod64: Vec<Point3<f64>> = lod.points.iter().map(|p| p.cast()).collect();
     let regions: Vec<Region> = seg
         .segments
         .par_iter()
         .filter_map(|members| {
-            let pts: Vec<Point3<f64>> = members.iter().map(|&i| lod64[i as usize]).collect();
-            let (fit, _) = fit_plane_robust(&pts, 3.0, 0.005, 4)?;
+            let (fit, _) = fit_plane_robust(&lod.points, members, 3.0, 0.005, 4)?;
             Some(Region {
                 members: members.clone(),
                 plane: fit.plane,
@@ -192,21 +190,22 @@ pub fn extract_planes(
             })
         })
         .collect();
-    let merged = merge_coplanar(regions, &lod64, params);
+    let merged = merge_coplanar(regions, &lod.points, params);
     let mut planes = classify(merged, &lod64, params);
-    timings.classify_s = t.elapsed().as_secs_f64();
+    timings.classify = clock.lap();
 
-    let t = std::time::Instant::now();
-    assign_full_resolution(cloud, &lod, voxel_size, &index, &mut planes, params);
+    assign_full_resolution(cloud, &lod, &mut planes, params);
+    drop(lod);
+    timings.assign = clock.lap();
     refit_on_full_resolution(cloud, &mut planes);
-    timings.assign_s = t.elapsed().as_secs_f64();
+    timings.refit = clock.lap();
     Ok((planes, timings))
 }
 
 /// Union of regions whose planes agree in angle and offset (both ways).
 fn merge_coplanar(
     regions: Vec<Region>,
-    lod: &[Point3<f64>],
+    lod: &[Point3<f32>],
     params: &SegmentParams,
 ) -> Vec<Region> {
     let n = regions.len();
@@ -251,8 +250,7 @@ fn merge_coplanar(
                 .iter()
                 .flat_map(|&i| slots[i].take().map(|r| r.members).unwrap_or_default())
                 .collect();
-            let pts: Vec<Point3<f64>> = members.iter().map(|&i| lod[i as usize]).collect();
-            let (fit, _) = fit_plane_robust(&pts, 3.0, 0.005, 4)?;
+            let (fit, _) = fit_plane_robust(lod, &members, 3.0, 0.005, 4)?;
             Some(Region {
                 members,
                 plane: fit.plane,
@@ -404,54 +402,16 @@ fn orient_into_room(
     }
 }
 
-/// Voxel cell of a point on the global lattice of edge `size` (the one `voxel_downsample`
-/// uses), packed into a key.
-fn cell_key(p: &Point3<f32>, inv: f64) -> u64 {
-    let c = |x: f32| ((x as f64 * inv).floor() as i64 & 0x1f_ffff) as u64;
-    c(p.x) | (c(p.y) << 21) | (c(p.z) << 42)
-}
-
-/// A multiplicative hash for packed cell keys (the default SipHash costs more than the
-/// lookup it guards, 20 M times over).
-#[derive(Default, Clone, Copy)]
-struct CellHasher(u64);
-
-impl std::hash::Hasher for CellHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0.rotate_left(8) ^ b as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        }
-    }
-    fn write_u64(&mut self, x: u64) {
-        self.0 = (x ^ (x >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    }
-}
-
-type CellMap = std::collections::HashMap<u64, u32, std::hash::BuildHasherDefault<CellHasher>>;
-
-/// Gives every full-resolution point to the wall, floor or ceiling that the level-of-detail
-/// point of its voxel belongs to (that point is the voxel's centroid, so a hash lookup
-/// replaces a nearest-neighbour query; a k-d tree query is the fallback when the centroid
-/// rounded into the next cell), when it lies within the inlier band; wall points close to
-/// another wall, the floor or the ceiling are left out.
+/// Gives every full-resolution point to the wall, floor or ceiling its voxel's
+/// level-of-detail point belongs to, when it lies within the inlier band; wall points close
+/// to another wall, the floor or the ceiling are left out. Lists come out in point order.
 fn assign_full_resolution(
     cloud: &PointCloud,
-    lod: &PointCloud,
-    voxel_size: f32,
-    index: &KnnIndex,
+    lod: &Lod,
     planes: &mut [ExtractedPlane],
     params: &SegmentParams,
 ) {
-    let inv = 1.0 / voxel_size as f64;
-    let mut cells = CellMap::default();
-    cells.reserve(lod.len());
-    for (i, p) in lod.points.iter().enumerate() {
-        cells.insert(cell_key(p, inv), i as u32);
-    }
-    let mut label = vec![u32::MAX; lod.len()];
+    let mut label = vec![u32::MAX; lod.points.len()];
     let kept: Vec<usize> = (0..planes.len())
         .filter(|&i| planes[i].class != PlaneClass::Other)
         .collect();
@@ -474,43 +434,37 @@ fn assign_full_resolution(
                 .collect()
         })
         .collect();
-    let assigned: Vec<u32> = cloud
+    const CHUNK: usize = 1 << 16;
+    let per_chunk: Vec<Vec<Vec<u32>>> = cloud
         .points
-        .par_iter()
-        .map(|p| {
-            let lod_index = match cells.get(&cell_key(p, inv)) {
-                Some(&i) => i,
-                None => match index.nearest_one(p) {
-                    Some(nb) => nb.index,
-                    None => return u32::MAX,
-                },
-            };
-            let l = label[lod_index as usize];
-            if l == u32::MAX {
-                return u32::MAX;
+        .par_chunks(CHUNK)
+        .zip(lod.voxel_of.par_chunks(CHUNK))
+        .enumerate()
+        .map(|(c, (points, voxels))| {
+            let mut lists: Vec<Vec<u32>> = vec![Vec::new(); planes_ro.len()];
+            for (j, (p, &v)) in points.iter().zip(voxels).enumerate() {
+                let l = label[v as usize];
+                if l == u32::MAX {
+                    continue;
+                }
+                let q: Point3<f64> = p.cast();
+                if planes_ro[l as usize].plane.signed_distance(&q).abs() > params.inlier_band
+                    || margins[l as usize]
+                        .iter()
+                        .any(|o| o.signed_distance(&q).abs() < params.edge_margin)
+                {
+                    continue;
+                }
+                lists[l as usize].push((c * CHUNK + j) as u32);
             }
-            let q: Point3<f64> = p.cast();
-            let plane = &planes_ro[l as usize];
-            if plane.plane.signed_distance(&q).abs() > params.inlier_band {
-                return u32::MAX;
-            }
-            if margins[l as usize]
-                .iter()
-                .any(|o| o.signed_distance(&q).abs() < params.edge_margin)
-            {
-                return u32::MAX;
-            }
-            l
+            lists
         })
         .collect();
-    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); planes.len()];
-    for (i, &l) in assigned.iter().enumerate() {
-        if l != u32::MAX {
-            lists[l as usize].push(i as u32);
+    for (i, p) in planes.iter_mut().enumerate() {
+        p.points = Vec::with_capacity(per_chunk.iter().map(|l| l[i].len()).sum());
+        for lists in &per_chunk {
+            p.points.extend_from_slice(&lists[i]);
         }
-    }
-    for (p, list) in planes.iter_mut().zip(lists) {
-        p.points = list;
     }
 }
 
@@ -520,19 +474,14 @@ fn refit_on_full_resolution(cloud: &PointCloud, planes: &mut [ExtractedPlane]) {
         .par_iter_mut()
         .filter(|p| p.class != PlaneClass::Other && p.points.len() >= 3)
         .for_each(|p| {
-            let pts: Vec<Point3<f64>> = p
-                .points
-                .iter()
-                .map(|&i| cloud.points[i as usize].cast())
-                .collect();
-            if let Some((fit, keep)) = fit_plane_robust(&pts, 4.0, 0.02, 3) {
+            if let Some((fit, keep)) = fit_plane_robust(&cloud.points, &p.points, 4.0, 0.02, 3) {
                 let mut plane = fit.plane;
                 if plane.normal.dot(&p.plane.normal) < 0.0 {
                     plane = plane.flipped();
                 }
                 p.plane = plane;
                 p.centroid = fit.centroid;
-                p.points = keep.into_iter().map(|k| p.points[k]).collect();
+                p.points = keep;
             }
         });
 }

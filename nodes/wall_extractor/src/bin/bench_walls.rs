@@ -6,9 +6,11 @@
 //! `lod.pcd`, the level-of-detail cloud the inspection segments, so the peers' normals and
 //! region growing can run on exactly the same points),
 //! then times reading it back, every inspection stage, writing the outputs and the as-built
-//! IFC. Peak memory per stage comes from a thread sampling the resident set every 5 ms
+//! IFC: wall time and process CPU time (user + system of all threads, getrusage) per stage.
+//! Peak memory per stage comes from a thread sampling the resident set every 5 ms
 //! (stages are sequential, so a stage's window is known from the timings). Prints one JSON
-//! line per stage and the accuracy against the room's known answers.
+//! line per stage and the accuracy against the room's known answers. The `lod.pcd` export
+//! (checked to be maps' `voxel_downsample` output) comes after the timed pipeline.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,6 +21,10 @@ use anyhow::{bail, Context};
 use bimscan_maps::cloud::io::pcd::{write_pcd, PcdEncoding};
 use bimscan_maps::cloud::io::ply::{write_ply, PlyWriteOptions};
 use bimscan_maps::cloud::io::read_cloud;
+use bimscan_maps::cloud::voxel::{voxel_downsample, VoxelParams};
+use bimscan_maps::cloud::PointCloud;
+use bimscan_wall_extractor::clock::{Clock, StageTime};
+use bimscan_wall_extractor::lod::voxel_lod;
 use bimscan_wall_extractor::matching::DesignFace;
 use bimscan_wall_extractor::nalgebra::Isometry3;
 use bimscan_wall_extractor::sim::scan::{scan, step_for_count};
@@ -81,13 +87,15 @@ impl Drop for Sampler {
     }
 }
 
-fn line(n: usize, stage: &str, seconds: f64, peak_mb: f64, out: &str) {
+fn line(n: usize, stage: &str, t: StageTime, peak_mb: f64, out: &str) {
     println!(
-        "{{\"tool\": \"bimscan\", \"n\": {n}, \"stage\": \"{stage}\", \"seconds\": {seconds:.3}, \"peak_rss_mb\": {peak_mb:.0}, \"out\": \"{out}\"}}"
+        "{{\"tool\": \"bimscan\", \"n\": {n}, \"stage\": \"{stage}\", \"seconds\": {:.3}, \"cpu_seconds\": {:.3}, \"peak_rss_mb\": {peak_mb:.0}, \"out\": \"{out}\"}}",
+        t.wall_s, t.cpu_s
     );
 }
 
 fn main() -> anyhow::Result<()> {
+    let start = Instant::now();
     let mut points = 20_000_000usize;
     let mut room_name = "lshape".to_string();
     let mut keep: Option<PathBuf> = None;
@@ -152,78 +160,102 @@ fn main() -> anyhow::Result<()> {
         .context("reading the design IFC back")?;
     let faces = DesignFace::from_model(&model, None);
     let t0 = Instant::now();
+    let mut clock = Clock::start();
     let (cloud, _) = read_cloud(&ply).with_context(|| format!("reading {}", ply.display()))?;
     let t_read = Instant::now();
+    let read = clock.lap();
     let params = InspectParams::default();
     let ins = inspect(&cloud, &faces, &Isometry3::identity(), &params)?;
     let t_ins = Instant::now();
-    if keep.is_some() {
-        // Not timed: the same voxel LoD the inspection computed, for the peers.
-        let lod = bimscan_maps::cloud::voxel::voxel_downsample(
-            &cloud,
-            &bimscan_maps::cloud::voxel::VoxelParams {
-                size: Some(params.segment.voxel),
-                point_count: None,
-            },
-        )?;
-        write_pcd(&dir.join("lod.pcd"), &lod.cloud, PcdEncoding::Binary)?;
-    }
+    let mut clock = Clock::start();
     let out_dir = dir.join("out");
     let written = output::write_all(&out_dir, &ins, "bench", params.flatness.tolerance_mm)?;
     let corrections = asbuilt_corrections(&ins, &faces);
     let (asbuilt, _) = bimscan_bim::asbuilt::correct_walls(&design.text, &corrections)?;
     std::fs::write(out_dir.join("asbuilt.ifc"), asbuilt)?;
     let t_end = Instant::now();
+    let write = clock.lap();
 
-    line(
-        n,
-        "read_ply",
-        (t_read - t0).as_secs_f64(),
-        sampler.peak_mb(t0, t_read),
-        "",
-    );
+    line(n, "read_ply", read, sampler.peak_mb(t0, t_read), "");
     let tm = &ins.timings;
     let sg = &tm.segment;
     let mut a = t_read;
-    for (stage, secs, out) in [
+    let mut inspect_total = StageTime::default();
+    for (stage, st, out) in [
+        ("check_input", tm.check, String::new()),
         (
             "voxel_lod",
-            sg.voxel_s,
+            sg.voxel,
             format!("{} LoD points", sg.lod_points),
         ),
-        ("knn_normals", sg.normals_s, String::new()),
+        ("knn_table", sg.knn, format!("k={}", params.segment.k)),
+        ("normals", sg.normals, String::new()),
         (
             "region_growing",
-            sg.region_growing_s,
+            sg.region_growing,
             format!("{} regions", sg.regions),
         ),
-        ("refit_merge_classify", sg.classify_s, String::new()),
-        ("assign_full_resolution", sg.assign_s, String::new()),
+        ("refit_merge_classify", sg.classify, String::new()),
+        ("assign_full_resolution", sg.assign, String::new()),
+        ("refit_full_resolution", sg.refit, String::new()),
         (
             "flatness",
-            tm.flatness_s,
+            tm.flatness,
             format!("{} walls", ins.walls.len()),
         ),
-        ("match_dims_wireframe", tm.match_dims_s, String::new()),
+        ("match_dims_wireframe", tm.match_dims, String::new()),
     ] {
-        let b = a + Duration::from_secs_f64(secs);
-        line(n, stage, secs, sampler.peak_mb(a, b), &out);
+        let b = a + Duration::from_secs_f64(st.wall_s);
+        line(n, stage, st, sampler.peak_mb(a, b), &out);
+        inspect_total = inspect_total + st;
         a = b;
     }
     line(
         n,
         "write_outputs_asbuilt",
-        (t_end - t_ins).as_secs_f64(),
+        write,
         sampler.peak_mb(t_ins, t_end),
         &format!("{} files", written.len() + 1),
     );
     line(
         n,
+        "segmentation_lod",
+        sg.knn + sg.normals + sg.region_growing,
+        sampler.peak_mb(t_read, t_ins),
+        "k-NN table + normals + region growing (what PCL's normals + region growing do)",
+    );
+    line(
+        n,
         "total",
-        (t_end - t0).as_secs_f64(),
+        read + inspect_total + write,
         sampler.peak_mb(t0, t_end),
         "read + inspect + write",
     );
+
+    if keep.is_some() {
+        // Not timed: the LoD the inspection segmented, for the peers; it is maps' voxel
+        // downsampling (checked here on the benchmark cloud itself).
+        let lod = voxel_lod(&cloud.points, params.segment.voxel)?;
+        let maps = voxel_downsample(
+            &cloud,
+            &VoxelParams {
+                size: Some(params.segment.voxel),
+                point_count: None,
+            },
+        )?;
+        if maps.cloud.points != lod.points {
+            bail!("the inspection's LoD differs from maps' voxel_downsample");
+        }
+        let lod_cloud = PointCloud {
+            points: lod.points,
+            ..Default::default()
+        };
+        write_pcd(&dir.join("lod.pcd"), &lod_cloud, PcdEncoding::Binary)?;
+        eprintln!(
+            "bench_walls: lod.pcd written ({} points, identical to maps' voxel_downsample)",
+            lod_cloud.len()
+        );
+    }
 
     // Accuracy on the same run.
     let mut worst = (0.0f64, 0.0f64, 0.0f64);
@@ -259,6 +291,11 @@ fn main() -> anyhow::Result<()> {
     if keep.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
     }
+    eprintln!(
+        "bench_walls: whole process (with the simulation) {:.2} s wall, {:.2} CPU-s",
+        start.elapsed().as_secs_f64(),
+        bimscan_wall_extractor::clock::process_cpu_s()
+    );
     if matched != visible_n {
         bail!("{matched} walls matched, {visible_n} visible");
     }
