@@ -18,6 +18,7 @@
     no_return_clear_m: 0.0
     clear_margin_m: 0.04
     min_blob_cells: 3
+    unseen_near_obstacle_m: 1.0   # free cells no ray crossed near a blob -> unknown
     evidence:
       hit: 0.85
       miss: 0.4

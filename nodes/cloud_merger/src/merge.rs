@@ -226,6 +226,9 @@ fn registration_copy(station: &StationCloud, params: &MergeParams) -> Result<Reg
         &index,
         &NormalParams {
             k: params.normal_k,
+            // Points are in the scanner's frame: orient every normal towards the scanner,
+            // so that ICP can tell the two faces of a wall apart.
+            viewpoint: Some(Point3::origin()),
             ..Default::default()
         },
     )
@@ -333,7 +336,7 @@ pub fn merge_stations(
     ));
     for i in 1..stations.len() {
         let target = build_target(&regs, &poses, 0..i)?;
-        let r = align(&regs[i].points, &target, &poses[i], &icp);
+        let r = align(&regs[i].points, &regs[i].normals, &target, &poses[i], &icp);
         let (ok, note) = judge(&r, &priors[i], params);
         if ok {
             poses[i] = r.pose;
@@ -343,7 +346,7 @@ pub fn merge_stations(
     for _ in 0..params.refinement_rounds {
         for i in 1..stations.len() {
             let target = build_target(&regs, &poses, (0..stations.len()).filter(|&j| j != i))?;
-            let r = align(&regs[i].points, &target, &poses[i], &icp);
+            let r = align(&regs[i].points, &regs[i].normals, &target, &poses[i], &icp);
             // A refused refinement keeps the sequential pass's pose and its verdict.
             let (ok, _) = judge(&r, &priors[i], params);
             if ok {

@@ -41,6 +41,8 @@ pub struct EvidenceLayer {
     last_hit: Vec<f64>,
     hit_mark: Vec<u32>,
     miss_mark: Vec<u32>,
+    /// A ray has crossed the cell at least once.
+    seen_free: Vec<bool>,
     scan_id: u32,
     pending_hits: Vec<usize>,
 }
@@ -55,6 +57,7 @@ impl EvidenceLayer {
             last_hit: vec![f64::NAN; cells],
             hit_mark: vec![0; cells],
             miss_mark: vec![0; cells],
+            seen_free: vec![false; cells],
             scan_id: 0,
             pending_hits: Vec::new(),
         }
@@ -70,6 +73,7 @@ impl EvidenceLayer {
         self.log_odds.fill(0.0);
         self.first_hit.fill(f64::NAN);
         self.last_hit.fill(f64::NAN);
+        self.seen_free.fill(false);
     }
 
     /// Starts one scan's update: each cell gets at most one hit or one miss per scan, and a
@@ -99,6 +103,7 @@ impl EvidenceLayer {
             return;
         }
         self.miss_mark[cell] = self.scan_id;
+        self.seen_free[cell] = true;
         let p = self.params;
         let l = (self.log_odds[cell] - p.miss).max(p.min);
         self.log_odds[cell] = l;
@@ -135,6 +140,11 @@ impl EvidenceLayer {
     /// First and newest hit time of the cell's current positive streak (NaN when none).
     pub fn hit_span(&self, cell: usize) -> (f64, f64) {
         (self.first_hit[cell], self.last_hit[cell])
+    }
+
+    /// True once a ray has crossed the cell (it was seen free at least once).
+    pub fn was_seen_free(&self, cell: usize) -> bool {
+        self.seen_free[cell]
     }
 
     /// Number of cells.

@@ -13,7 +13,7 @@
 //! `odom_frame`, `base_frame`, `laser_frame`, `wall_band_m`, `gate_band`, `gate_threshold`,
 //! `min_valid_returns`, `near_wall_m`, `min_constraint`, `direction_threshold`,
 //! `max_integration_range_m`, `no_return_clear_m`, `clear_margin_m`,
-//! `min_blob_cells`, `evidence.hit`, `evidence.miss`, `evidence.min`, `evidence.max`,
+//! `min_blob_cells`, `unseen_near_obstacle_m`, `evidence.hit`, `evidence.miss`, `evidence.min`, `evidence.max`,
 //! `evidence.min_evidence`, `evidence.min_persistence_s`), `scan_topic`,
 //! `publish_period_s` (1.0), `tf_max_wait_s` (0.2), `tf_extrapolation_s` (0.1).
 
@@ -81,6 +81,7 @@ fn read_params(node: &Node) -> anyhow::Result<MapperParams> {
             min_persistence_s: node.param("evidence.min_persistence_s", e.min_persistence_s)?,
         },
         min_blob_cells: node.param("min_blob_cells", d.min_blob_cells)?,
+        unseen_near_obstacle_m: node.param("unseen_near_obstacle_m", d.unseen_near_obstacle_m)?,
     };
     p.validate()?;
     Ok(p)

@@ -1,6 +1,6 @@
 //! The obstacle mapper: gate each scan by its wall-hit ratio, integrate the accepted ones.
 
-use bimscan_maps::grid::{OccupancyGrid, OCCUPIED};
+use bimscan_maps::grid::{OccupancyGrid, FREE, OCCUPIED, UNKNOWN};
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -67,6 +67,10 @@ pub struct MapperParams {
     pub evidence: EvidenceParams,
     /// Obstacle blobs need at least this many seen cells.
     pub min_blob_cells: usize,
+    /// The lidar sees an obstacle's near faces only: map-free cells within this distance
+    /// (m) of a blob that no ray ever crossed are set unknown in `map_updated`, so that no
+    /// station is planned inside the part of the obstacle nobody saw; 0 disables.
+    pub unseen_near_obstacle_m: f64,
 }
 
 impl Default for MapperParams {
@@ -88,6 +92,7 @@ impl Default for MapperParams {
             clear_margin_m: 0.04,
             evidence: EvidenceParams::default(),
             min_blob_cells: 3,
+            unseen_near_obstacle_m: 1.0,
         }
     }
 }
@@ -137,6 +142,11 @@ impl MapperParams {
                 "evidence.min_persistence_s",
                 "must be a non-negative number",
             );
+        }
+        if !(self.unseen_near_obstacle_m.is_finite()
+            && (0.0..=10.0).contains(&self.unseen_near_obstacle_m))
+        {
+            return bad("unseen_near_obstacle_m", "must be within 0..=10 m");
         }
         if self.min_blob_cells == 0 {
             return bad("min_blob_cells", "must be at least 1");
@@ -475,13 +485,38 @@ impl ObstacleMapper {
         )
     }
 
-    /// The BIM map with the blobs' cells (seen and enclosed) set occupied; same grid.
+    /// The BIM map with the blobs' cells (seen and enclosed) set occupied and the free cells
+    /// near them that no ray crossed set unknown (`unseen_near_obstacle_m`); same grid.
     pub fn map_updated(&self) -> (OccupancyGrid, Vec<Blob>) {
         let blobs = self.blobs();
         let mut out = self.map.clone();
         for b in &blobs {
             for &i in b.cells.iter().chain(b.filled.iter()) {
                 out.data[i] = OCCUPIED;
+            }
+        }
+        let g = &self.map.geometry;
+        let r = (self.params.unseen_near_obstacle_m / g.resolution).floor() as isize;
+        if r > 0 {
+            let disc: Vec<(isize, isize)> = (-r..=r)
+                .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+                .filter(|&(dx, dy)| dx * dx + dy * dy <= r * r)
+                .collect();
+            let (w, h) = (g.width as isize, g.height as isize);
+            for b in &blobs {
+                for &i in &b.cells {
+                    let (c, row) = ((i % g.width) as isize, (i / g.width) as isize);
+                    for &(dx, dy) in &disc {
+                        let (x, y) = (c + dx, row + dy);
+                        if x < 0 || y < 0 || x >= w || y >= h {
+                            continue;
+                        }
+                        let j = (y * w + x) as usize;
+                        if out.data[j] == FREE && !self.layer.was_seen_free(j) {
+                            out.data[j] = UNKNOWN;
+                        }
+                    }
+                }
             }
         }
         (out, blobs)
@@ -492,7 +527,7 @@ impl ObstacleMapper {
 mod tests {
     use super::*;
     use crate::tf::planar;
-    use bimscan_maps::grid::{GridGeometry, FREE};
+    use bimscan_maps::grid::GridGeometry;
 
     /// A 4 x 4 m room at 5 cm: wall cells on the border, inner faces at 0.05 and 3.95 m.
     fn room() -> OccupancyGrid {
@@ -604,5 +639,66 @@ mod tests {
         assert!(!turned.accepted, "{turned:?}");
         // Nothing but walls was seen: no obstacle evidence.
         assert!(m.blobs().is_empty());
+    }
+
+    /// Ranges of [`ranges`] with an axis-aligned box `[x0, x1] x [y0, y1]` in the room.
+    fn ranges_with_box(x: f64, y: f64, yaw: f64, b: [f64; 4]) -> Vec<f32> {
+        let mut r = ranges(x, y, yaw);
+        for (k, range) in r.iter_mut().enumerate() {
+            let a = yaw - 135f64.to_radians() + k as f64 * 0.25f64.to_radians();
+            let (c, s) = (a.cos(), a.sin());
+            // Slab test.
+            let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+            for (d, p, lo, hi) in [(c, x, b[0], b[1]), (s, y, b[2], b[3])] {
+                if d.abs() < 1e-12 {
+                    if p < lo || p > hi {
+                        t0 = f64::INFINITY;
+                    }
+                } else {
+                    let (ta, tb) = ((lo - p) / d, (hi - p) / d);
+                    t0 = t0.max(ta.min(tb));
+                    t1 = t1.min(ta.max(tb));
+                }
+            }
+            if t0 <= t1 && t0 > 0.0 && (t0 as f32) < *range {
+                *range = t0 as f32;
+            }
+        }
+        r
+    }
+
+    #[test]
+    fn the_unseen_back_of_an_obstacle_is_unknown_not_free() {
+        let run = |unseen: f64| {
+            let p = MapperParams {
+                unseen_near_obstacle_m: unseen,
+                ..MapperParams::default()
+            };
+            let mut m = ObstacleMapper::new(room(), p).unwrap();
+            let b = [2.5, 3.0, 1.5, 2.5];
+            let r = ranges_with_box(1.0, 2.0, 0.0, b);
+            for k in 0..80 {
+                let s = Scan {
+                    stamp: k as f64 * 0.025,
+                    ..scan(&r)
+                };
+                assert!(m.process(&s, &planar(1.0, 2.0, 0.0)).unwrap().accepted);
+            }
+            m.map_updated().0
+        };
+        let at = |m: &OccupancyGrid, x: f64, y: f64| {
+            let (c, r) = m.geometry.cell_of(x, y).unwrap();
+            m.data[r * m.geometry.width + c]
+        };
+        let m = run(1.0);
+        assert_eq!(at(&m, 2.52, 2.0), OCCUPIED, "the seen face");
+        assert_eq!(at(&m, 2.0, 2.0), FREE, "in front, crossed by rays");
+        assert_eq!(at(&m, 2.75, 2.0), UNKNOWN, "inside, never seen");
+        assert_eq!(at(&m, 3.3, 2.0), UNKNOWN, "behind, never seen");
+        assert_eq!(at(&m, 3.3, 0.8), FREE, "beside, seen past the box");
+        assert_eq!(at(&m, 3.8, 3.8), FREE, "far from the box");
+        let off = run(0.0);
+        assert_eq!(at(&off, 2.75, 2.0), FREE, "disabled: the BIM's free");
+        assert_eq!(at(&off, 2.52, 2.0), OCCUPIED);
     }
 }
