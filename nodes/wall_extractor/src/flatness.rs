@@ -303,19 +303,33 @@ fn surface_grid(
     params: &FlatnessParams,
 ) -> Option<SurfaceGrid> {
     let cell = params.cell;
-    let (mut umin, mut umax, mut vmin, mut vmax) = (
+    // Extent in the wall frame (min and max are exact in any order, so in parallel).
+    let empty = [
         f64::INFINITY,
         f64::NEG_INFINITY,
         f64::INFINITY,
         f64::NEG_INFINITY,
-    );
-    for p in points {
-        let l = frame.local(p);
-        umin = umin.min(l.x);
-        umax = umax.max(l.x);
-        vmin = vmin.min(l.y);
-        vmax = vmax.max(l.y);
-    }
+    ];
+    let [umin, umax, vmin, vmax] = points
+        .par_iter()
+        .fold(
+            || empty,
+            |[a, b, c, d], p| {
+                let l = frame.local(p);
+                [a.min(l.x), b.max(l.x), c.min(l.y), d.max(l.y)]
+            },
+        )
+        .reduce(
+            || empty,
+            |x, y| {
+                [
+                    x[0].min(y[0]),
+                    x[1].max(y[1]),
+                    x[2].min(y[2]),
+                    x[3].max(y[3]),
+                ]
+            },
+        );
     let u0 = (umin / cell).floor() * cell;
     let v0 = (vmin / cell).floor() * cell;
     let nu = (((umax - u0) / cell).floor() as usize + 1).min(20_000);

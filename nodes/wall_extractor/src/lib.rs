@@ -263,7 +263,7 @@ pub fn inspect(
         .filter_map(|w| {
             let pts: Vec<Point3<f64>> = w
                 .points
-                .iter()
+                .par_iter()
                 .map(|&i| cloud.points[i as usize].cast())
                 .collect();
             flatness::measure(&pts, &w.plane, &params.flatness).map(|f| (w, f))

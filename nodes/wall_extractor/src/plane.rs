@@ -168,20 +168,31 @@ pub fn fit_plane<'a>(points: impl IntoIterator<Item = &'a Point3<f64>>) -> Optio
     m.fit()
 }
 
-/// Moments of `points[i]` for `i` in `subset` about its first point, summed in fixed chunks
-/// in parallel and merged in chunk order (the same sums whatever the thread count; one chunk,
-/// and so the plain sequential sum, below 32 768 points).
-fn subset_moments(points: &[Point3<f32>], subset: &[u32]) -> Moments {
-    const CHUNK: usize = 1 << 15;
-    let reference = subset
-        .first()
-        .map_or_else(Vector3::zeros, |&i| points[i as usize].coords.cast());
-    let parts: Vec<Moments> = subset
-        .par_chunks(CHUNK)
+/// Chunk of a subset whose moments are summed sequentially; chunks are merged in order, so
+/// sums do not depend on the thread count, and a subset of one chunk gets the plain
+/// sequential sum.
+const MOMENT_CHUNK: usize = 1 << 15;
+
+/// Moments of `points[subset[p]]` for the positions `p` where `take(p)` holds, about the
+/// first such point, summed per fixed chunk of positions in parallel and merged in chunk order.
+fn subset_moments(
+    points: &[Point3<f32>],
+    subset: &[u32],
+    take: impl Fn(usize) -> bool + Sync,
+) -> Moments {
+    let at = |p: usize| points[subset[p] as usize].coords.cast::<f64>();
+    let reference = (0..subset.len())
+        .into_par_iter()
+        .find_first(|&p| take(p))
+        .map_or_else(Vector3::zeros, at);
+    let parts: Vec<Moments> = (0..subset.len().div_ceil(MOMENT_CHUNK))
+        .into_par_iter()
         .map(|c| {
             let mut m = Moments::new(reference);
-            for &i in c {
-                m.add(&points[i as usize].coords.cast());
+            for p in c * MOMENT_CHUNK..((c + 1) * MOMENT_CHUNK).min(subset.len()) {
+                if take(p) {
+                    m.add(&at(p));
+                }
             }
             m
         })
@@ -191,10 +202,61 @@ fn subset_moments(points: &[Point3<f32>], subset: &[u32]) -> Moments {
         .fold(Moments::new(reference), |a, b| a.merge(b))
 }
 
+/// The `rank`-th smallest (0-based) of the non-negative values `values[p]` with `take(p)`,
+/// exactly what `select_nth_unstable` on them would give: a parallel histogram of the values'
+/// top bits (the bits of a non-negative f64 order as the value) finds the bucket holding it,
+/// then only that bucket is selected in. `None` when fewer values are taken.
+fn nth_smallest(values: &[f64], take: impl Fn(usize) -> bool + Sync, rank: usize) -> Option<f64> {
+    // Exponent and the top 5 mantissa bits: 32 buckets per binade.
+    const SHIFT: u32 = 47;
+    const BUCKETS: usize = 1 << (63 - SHIFT);
+    let bucket = |v: f64| (v.to_bits() >> SHIFT) as usize & (BUCKETS - 1);
+    let counts = (0..values.len())
+        .into_par_iter()
+        .with_min_len(1 << 18)
+        .fold(
+            || vec![0u32; BUCKETS],
+            |mut h, p| {
+                if take(p) {
+                    h[bucket(values[p])] += 1;
+                }
+                h
+            },
+        )
+        .reduce(
+            || vec![0u32; BUCKETS],
+            |mut a, b| {
+                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+                a
+            },
+        );
+    let mut below = 0usize;
+    let (b, below) = counts.iter().enumerate().find_map(|(b, &c)| {
+        let c = c as usize;
+        if rank < below + c {
+            Some((b, below))
+        } else {
+            below += c;
+            None
+        }
+    })?;
+    let mut inside: Vec<f64> = (0..values.len())
+        .into_par_iter()
+        .filter(|&p| take(p) && bucket(values[p]) == b)
+        .map(|p| values[p])
+        .collect();
+    Some(
+        *inside
+            .select_nth_unstable_by(rank - below, f64::total_cmp)
+            .1,
+    )
+}
+
 /// Robust total-least-squares fit of the points `points[i]`, `i` in `subset` (computed in
 /// f64): fits, drops points farther than `k_sigma` times the robust residual scale (at least
 /// `min_band`), refits; a few rounds. Returns the fit and the inliers kept (a subsequence of
-/// `subset`). Parallel inside, so one plane of millions of points does not hold up the rest.
+/// `subset`). Parallel inside (one residual pass per round, an exact histogram median), so
+/// one plane of millions of points does not hold up the rest.
 pub fn fit_plane_robust(
     points: &[Point3<f32>],
     subset: &[u32],
@@ -202,33 +264,42 @@ pub fn fit_plane_robust(
     min_band: f64,
     rounds: usize,
 ) -> Option<(PlaneFit, Vec<u32>)> {
-    let mut keep: Vec<u32> = subset.to_vec();
-    let mut fit = subset_moments(points, &keep).fit()?;
+    // Which positions of `subset` are kept, and how many.
+    let mut keep = vec![true; subset.len()];
+    let mut kept = subset.len();
+    let mut fit = subset_moments(points, subset, |_| true).fit()?;
     for _ in 0..rounds {
-        let residual = |i: u32| fit.plane.signed_distance(&points[i as usize].cast()).abs();
-        let mut abs: Vec<f64> = keep.par_iter().map(|&i| residual(i)).collect();
-        if abs.is_empty() {
+        if kept == 0 {
             return None;
         }
-        let mid = abs.len() / 2;
-        let (_, median, _) = abs.select_nth_unstable_by(mid, f64::total_cmp);
-        // 1.4826 * MAD of a zero-centred residual is the Gaussian sigma.
-        let band = (k_sigma * 1.4826 * *median).max(min_band);
-        drop(abs);
-        let next: Vec<u32> = subset
+        let residual: Vec<f64> = subset
             .par_iter()
-            .copied()
-            .filter(|&i| residual(i) <= band)
+            .map(|&i| fit.plane.signed_distance(&points[i as usize].cast()).abs())
             .collect();
-        let refit = subset_moments(points, &next).fit()?;
-        let stable = next.len() == keep.len();
-        keep = next;
+        let median = nth_smallest(&residual, |p| keep[p], kept / 2)?;
+        // 1.4826 * MAD of a zero-centred residual is the Gaussian sigma.
+        let band = (k_sigma * 1.4826 * median).max(min_band);
+        let next: Vec<bool> = residual.par_iter().map(|&r| r <= band).collect();
+        let next_kept = next.par_iter().filter(|&&k| k).count();
+        if next == keep {
+            // The same points again: the refit would be this fit.
+            break;
+        }
+        let refit = subset_moments(points, subset, |p| next[p]).fit()?;
+        let stable = next_kept == kept;
+        (keep, kept) = (next, next_kept);
         fit = refit;
         if stable {
             break;
         }
     }
-    Some((fit, keep))
+    let inliers = subset
+        .par_iter()
+        .zip(&keep)
+        .filter(|(_, &k)| k)
+        .map(|(&i, _)| i)
+        .collect();
+    Some((fit, inliers))
 }
 
 #[cfg(test)]
@@ -280,6 +351,23 @@ mod tests {
         assert_eq!(keep, (0..900).collect::<Vec<u32>>());
         assert!((fit.plane.normal.z.abs() - 1.0).abs() < 1e-12);
         assert!((fit.centroid.z - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn histogram_median_is_the_selected_element() {
+        let values: Vec<f64> = (0..300_000u64)
+            .map(|i| ((i * 2_654_435_761) % 1_000_003) as f64 * 1e-9 + (i % 7) as f64 * 1e-3)
+            .collect();
+        let take = |p: usize| !p.is_multiple_of(3);
+        let mut taken: Vec<f64> = (0..values.len())
+            .filter(|&p| take(p))
+            .map(|p| values[p])
+            .collect();
+        for rank in [0, 1, taken.len() / 2, taken.len() - 1] {
+            let want = *taken.select_nth_unstable_by(rank, f64::total_cmp).1;
+            assert_eq!(nth_smallest(&values, take, rank), Some(want), "rank {rank}");
+        }
+        assert_eq!(nth_smallest(&values, take, taken.len()), None);
     }
 
     #[test]
