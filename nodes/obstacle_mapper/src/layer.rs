@@ -41,6 +41,7 @@ pub struct EvidenceLayer {
     last_hit: Vec<f64>,
     hit_mark: Vec<u32>,
     miss_mark: Vec<u32>,
+    beside_mark: Vec<u32>,
     /// A ray has crossed the cell at least once.
     seen_free: Vec<bool>,
     scan_id: u32,
@@ -57,6 +58,7 @@ impl EvidenceLayer {
             last_hit: vec![f64::NAN; cells],
             hit_mark: vec![0; cells],
             miss_mark: vec![0; cells],
+            beside_mark: vec![0; cells],
             seen_free: vec![false; cells],
             scan_id: 0,
             pending_hits: Vec::new(),
@@ -83,6 +85,7 @@ impl EvidenceLayer {
         if self.scan_id == 0 {
             self.hit_mark.fill(0);
             self.miss_mark.fill(0);
+            self.beside_mark.fill(0);
             self.scan_id = 1;
         }
         self.pending_hits.clear();
@@ -123,6 +126,16 @@ impl EvidenceLayer {
             }
             self.last_hit[cell] = stamp;
         }
+    }
+
+    /// Marks the cell as beside a hit of the current scan.
+    pub fn mark_beside_hit(&mut self, cell: usize) {
+        self.beside_mark[cell] = self.scan_id;
+    }
+
+    /// True when [`Self::mark_beside_hit`] marked the cell in the current scan.
+    pub fn beside_hit(&self, cell: usize) -> bool {
+        self.beside_mark[cell] == self.scan_id
     }
 
     /// Log-odds of a cell.

@@ -408,6 +408,12 @@ impl ObstacleMapper {
                 let d = (x - ox).hypot(y - oy);
                 if d <= max_r && !self.band[i] {
                     self.layer.mark_hit(i);
+                    let (c, r) = (i % g.width, i / g.width);
+                    for rr in r.saturating_sub(1)..=(r + 1).min(g.height - 1) {
+                        for cc in c.saturating_sub(1)..=(c + 1).min(g.width - 1) {
+                            self.layer.mark_beside_hit(rr * g.width + cc);
+                        }
+                    }
                 }
             }
         }
@@ -434,7 +440,10 @@ impl ObstacleMapper {
             raster::traverse(&g, ox, oy, ex, ey, |i| {
                 let [cx, cy] = g.cell_center(i % g.width, i / g.width);
                 let off = ((cx - ox) * uy - (cy - oy) * ux).abs();
-                if off < core && !band[i] {
+                // Nor does it clear a cell beside one this scan hit: a ray skimming a
+                // surface passes through the edge cells of the surface it hits (a base
+                // turning in place next to an obstacle sweeps its edge for seconds).
+                if off < core && !band[i] && !layer.beside_hit(i) {
                     layer.miss(i);
                 }
                 true

@@ -49,6 +49,18 @@ impl PartialOrd for Node {
     }
 }
 
+/// A path for the base with, per point, the axis (radians, either direction) its heading
+/// must hold from the previous point to this one: set through passages narrower than the
+/// footprint's turning circle, where a base that is not aligned before it enters jams its
+/// corners against the jambs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Route {
+    /// Points from the start to the goal (world m).
+    pub points: Vec<[f64; 2]>,
+    /// Per point: the heading axis to hold on the way to it, or `None`.
+    pub hold_axis: Vec<Option<f64>>,
+}
+
 /// A* from `start` to `goal` (world m) over cells with clearance ≥ `min_clearance`; the
 /// cost grows near walls up to `preferred_clearance` so paths keep to the middle. Returns
 /// the path as world points, shortened by line-of-sight where the clearance holds.
@@ -60,6 +72,176 @@ pub fn plan(
     min_clearance: f64,
     preferred_clearance: f64,
 ) -> Result<Vec<[f64; 2]>, SimError> {
+    let cells = astar(
+        g,
+        clearance,
+        start,
+        goal,
+        min_clearance,
+        preferred_clearance,
+    )?;
+    let pts = centres(g, &cells);
+    let keep = shortcut(
+        g,
+        clearance,
+        &pts,
+        &cells,
+        min_clearance,
+        preferred_clearance,
+    );
+    let mut out: Vec<[f64; 2]> = keep.iter().map(|&i| pts[i]).collect();
+    out[0] = start;
+    *out.last_mut().expect("non-empty") = goal;
+    Ok(out)
+}
+
+/// [`plan`], then every run of cells with less clearance than `turn_clearance` (the
+/// footprint's circumscribed radius: where it cannot turn in place) is driven with one
+/// heading: the path's direction at the run's narrowest cell (a door's axis). The point
+/// before the run, where the base can still turn, holds that axis too, so the base aligns
+/// there and then drives through straight along the A* ridge. A run that ends at the goal
+/// holds `goal_yaw` instead (when given): there is no room to turn onto it at the goal; one
+/// that starts at the start holds `start_yaw` (no room to turn there either).
+#[allow(clippy::too_many_arguments)]
+pub fn plan_route(
+    g: &GridGeometry,
+    clearance: &[f64],
+    start: [f64; 2],
+    start_yaw: Option<f64>,
+    goal: [f64; 2],
+    goal_yaw: Option<f64>,
+    min_clearance: f64,
+    preferred_clearance: f64,
+    turn_clearance: f64,
+) -> Result<Route, SimError> {
+    let cells = astar(
+        g,
+        clearance,
+        start,
+        goal,
+        min_clearance,
+        preferred_clearance,
+    )?;
+    let pts = centres(g, &cells);
+    let n = cells.len();
+    let tight: Vec<bool> = cells
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| i > 0 && clearance[c] < turn_clearance)
+        .collect();
+    let mut route = Route::default();
+    let push = |route: &mut Route, p: [f64; 2], axis: Option<f64>| {
+        if route.points.last() != Some(&p) {
+            route.points.push(p);
+            route.hold_axis.push(axis);
+        } else if axis.is_some() {
+            *route.hold_axis.last_mut().expect("non-empty") = axis;
+        }
+    };
+    let mut i = 0;
+    while i < n {
+        // Free stretch i..=e (cells the base can turn on), shortened by line of sight.
+        let mut e = i;
+        while e + 1 < n && !tight[e + 1] {
+            e += 1;
+        }
+        let keep = shortcut(
+            g,
+            clearance,
+            &pts[i..=e],
+            &cells[i..=e],
+            min_clearance,
+            preferred_clearance,
+        );
+        for &k in &keep {
+            push(&mut route, pts[i + k], None);
+        }
+        if e + 1 >= n {
+            break;
+        }
+        // Tight run a..=b.
+        let a = e + 1;
+        let mut b = a;
+        while b + 1 < n && tight[b + 1] {
+            b += 1;
+        }
+        let m = (a..=b)
+            .min_by(|&x, &y| clearance[cells[x]].total_cmp(&clearance[cells[y]]))
+            .unwrap_or(a);
+        let (from, to) = (
+            pts[m.saturating_sub(4).max(a - 1)],
+            pts[(m + 4).min(b + 1).min(n - 1)],
+        );
+        let axis = match (start_yaw, goal_yaw) {
+            (Some(y), _) if a == 1 => y,
+            (_, Some(y)) if b + 1 == n => y,
+            _ => (to[1] - from[1]).atan2(to[0] - from[0]),
+        };
+        // The turning point before the run holds the axis: align there.
+        *route
+            .hold_axis
+            .last_mut()
+            .expect("the run follows a free cell") = Some(axis);
+        for k in simplify(&pts[a..=b], g.resolution * 0.5) {
+            push(&mut route, pts[a + k], Some(axis));
+        }
+        if b + 1 < n {
+            push(&mut route, pts[b + 1], Some(axis));
+        }
+        i = b + 1;
+    }
+    route.points[0] = start;
+    route.hold_axis[0] = None;
+    *route.points.last_mut().expect("non-empty") = goal;
+    Ok(route)
+}
+
+/// Indices of `pts` kept by Douglas-Peucker with tolerance `tol` (first and last always).
+fn simplify(pts: &[[f64; 2]], tol: f64) -> Vec<usize> {
+    fn rec(pts: &[[f64; 2]], lo: usize, hi: usize, tol: f64, out: &mut Vec<usize>) {
+        let (a, b) = (pts[lo], pts[hi]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = dx.hypot(dy).max(1e-12);
+        let far = (lo + 1..hi)
+            .map(|i| {
+                (
+                    i,
+                    ((pts[i][0] - a[0]) * dy - (pts[i][1] - a[1]) * dx).abs() / len,
+                )
+            })
+            .max_by(|x, y| x.1.total_cmp(&y.1));
+        if let Some((i, d)) = far {
+            if d > tol {
+                rec(pts, lo, i, tol, out);
+                rec(pts, i, hi, tol, out);
+                return;
+            }
+        }
+        out.push(hi);
+    }
+    let mut out = vec![0];
+    if pts.len() > 1 {
+        rec(pts, 0, pts.len() - 1, tol, &mut out);
+    }
+    out
+}
+
+fn centres(g: &GridGeometry, cells: &[usize]) -> Vec<[f64; 2]> {
+    cells
+        .iter()
+        .map(|&i| g.cell_center(i % g.width, i / g.width))
+        .collect()
+}
+
+/// A* cells from `start` to `goal` (see [`plan`]).
+fn astar(
+    g: &GridGeometry,
+    clearance: &[f64],
+    start: [f64; 2],
+    goal: [f64; 2],
+    min_clearance: f64,
+    preferred_clearance: f64,
+) -> Result<Vec<usize>, SimError> {
     let cell = |p: [f64; 2], what: &str| {
         g.cell_of(p[0], p[1]).ok_or_else(|| {
             SimError::Plan(format!(
@@ -142,12 +324,20 @@ pub fn plan(
         cells.push(came[*cells.last().expect("non-empty")]);
     }
     cells.reverse();
-    let pts: Vec<[f64; 2]> = cells
-        .iter()
-        .map(|&i| g.cell_center(i % g.width, i / g.width))
-        .collect();
-    // Shortcut while the straight segment keeps the preferred clearance (or the path's).
-    let mut out = vec![start];
+    Ok(cells)
+}
+
+/// Indices of `pts` (A* cell centres, `cells` their cells) kept when shortcutting while the
+/// straight segment keeps the preferred clearance (or the path's own, if less).
+fn shortcut(
+    g: &GridGeometry,
+    clearance: &[f64],
+    pts: &[[f64; 2]],
+    cells: &[usize],
+    min_clearance: f64,
+    preferred_clearance: f64,
+) -> Vec<usize> {
+    let mut out = vec![0];
     let mut k = 0;
     while k + 1 < pts.len() {
         let mut far = k + 1;
@@ -164,11 +354,10 @@ pub fn plan(
                 break;
             }
         }
-        out.push(pts[far]);
+        out.push(far);
         k = far;
     }
-    *out.last_mut().expect("non-empty") = goal;
-    Ok(out)
+    out
 }
 
 fn min_path_clearance(clearance: &[f64], cells: &[usize]) -> f64 {

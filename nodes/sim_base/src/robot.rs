@@ -166,6 +166,13 @@ impl RobotModel {
         [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
     }
 
+    /// Radius of the smallest circle about the base origin holding the footprint: the room
+    /// the base needs to turn in place.
+    pub fn circumscribed_radius(&self) -> f64 {
+        let [x0, y0, x1, y1] = self.footprint;
+        x0.abs().max(x1.abs()).hypot(y0.abs().max(y1.abs()))
+    }
+
     /// Radius of the largest circle inside the footprint, about the base origin.
     pub fn inscribed_radius(&self) -> f64 {
         self.footprint

@@ -282,6 +282,10 @@ pub struct Simulator {
     yaw_rate: f64,
     odom: Pose2,
     path: Vec<[f64; 2]>,
+    /// Per path point: the heading axis to hold on the way to it ([`plan::Route`]).
+    hold_axis: Vec<Option<f64>>,
+    /// Past a passage's turning point, on its line.
+    in_passage: bool,
     goal: Option<Pose2>,
     state: NavState,
     next_localizer: f64,
@@ -329,6 +333,8 @@ impl Simulator {
             yaw_rate: 0.0,
             odom: Pose2::default(),
             path: Vec::new(),
+            hold_axis: Vec::new(),
+            in_passage: false,
             goal: None,
             state: NavState::Idle,
             next_localizer: 0.0,
@@ -385,16 +391,21 @@ impl Simulator {
             return Err(SimError::Plan(format!("goal {goal:?} is not finite")));
         }
         let need = self.robot.inscribed_radius() + self.params.clearance_margin;
-        let path = plan::plan(
+        let route = plan::plan_route(
             &self.world.geometry(),
             &self.clearance,
             [self.pose.x, self.pose.y],
+            Some(self.pose.yaw),
             [goal.x, goal.y],
+            Some(goal.yaw),
             need,
             self.params.preferred_clearance.max(need),
+            self.robot.circumscribed_radius() + self.params.clearance_margin,
         )?;
-        let len = path_length(&path);
-        self.path = path;
+        let len = path_length(&route.points);
+        self.path = route.points;
+        self.hold_axis = route.hold_axis;
+        self.in_passage = false;
         self.goal = Some(goal);
         self.stuck_since = None;
         self.state = NavState::Driving { remaining_m: len };
@@ -405,6 +416,7 @@ impl Simulator {
     pub fn cancel(&mut self) {
         self.goal = None;
         self.path.clear();
+        self.hold_axis.clear();
         self.state = NavState::Idle;
     }
 
@@ -443,6 +455,7 @@ impl Simulator {
                     self.state = NavState::Failed;
                     self.goal = None;
                     self.path.clear();
+                    self.hold_axis.clear();
                     self.stuck_since = None;
                 }
                 (false, _) => self.stuck_since = None,
@@ -502,12 +515,29 @@ impl Simulator {
         let p = &self.params;
         let (mut v_des, mut yaw_des) = ([0.0, 0.0], None);
         if let (Some(goal), NavState::Driving { .. }) = (self.goal, self.state) {
-            // Drop path points already reached.
-            while self.path.len() > 1
-                && (self.path[0][0] - self.pose.x).hypot(self.path[0][1] - self.pose.y) < 0.15
-            {
+            // Drop path points already reached; one that holds an axis only once the base
+            // is aligned with it (it is where the base turns before a narrow passage).
+            while self.path.len() > 1 && {
+                let d = (self.path[0][0] - self.pose.x).hypot(self.path[0][1] - self.pose.y);
+                let next_held = self.hold_axis.get(1).copied().flatten().is_some();
+                match self.hold_axis.first().copied().flatten() {
+                    // Cutting the corner before a passage's turning point would leave the
+                    // clear segment to it.
+                    None if next_held => d < 0.05,
+                    None => d < 0.15,
+                    Some(_) if self.in_passage => d < 0.15,
+                    // The turning point: on the passage's line a few cm matter (the
+                    // Ridgeback clears a 0.9 m door by 5 cm a side).
+                    Some(a) => d < 0.02 && axis_error(a, self.pose.yaw) < 2f64.to_radians(),
+                }
+            } {
                 self.path.remove(0);
+                if !self.hold_axis.is_empty() {
+                    self.hold_axis.remove(0);
+                }
+                self.in_passage = self.hold_axis.first().copied().flatten().is_some();
             }
+            let hold = self.hold_axis.first().copied().flatten();
             let remaining = dist_along(&self.path, [self.pose.x, self.pose.y]);
             let target = self.path[0];
             let (dx, dy) = (target[0] - self.pose.x, target[1] - self.pose.y);
@@ -515,6 +545,11 @@ impl Simulator {
             let mut speed = p
                 .max_speed
                 .min((2.0 * p.max_accel * 0.8 * remaining).sqrt());
+            // Arrive at a passage's turning point nearly stopped: momentum carried into the
+            // passage is a sideways drift into its jamb.
+            if hold.is_some() && !self.in_passage {
+                speed = speed.min(0.1 + (2.0 * p.max_accel * 0.5 * d).sqrt());
+            }
             // Slow down for a turn ahead and while the heading is far off.
             // Face where the path goes 0.8 m ahead, so the base is aligned before a door.
             let ahead = point_along(&self.path, [self.pose.x, self.pose.y], 0.8);
@@ -524,6 +559,13 @@ impl Simulator {
             // aligned stays wedged wherever the turn itself does not fit (a door off a
             // corridor with the door beside it).
             speed *= (1.0 - heading_err / std::f64::consts::FRAC_PI_3).clamp(0.25, 1.0);
+            // Towards a narrow passage: hold its axis, and stand still while turning onto it
+            // (the base can turn where the axis is first set, not in the passage).
+            let held = hold.map(|a| {
+                let err = axis_error(a, self.pose.yaw);
+                speed *= ((10f64.to_radians() - err) / 7f64.to_radians()).clamp(0.0, 1.0);
+                nearest_direction(a, self.pose.yaw)
+            });
             if remaining < p.goal_tolerance {
                 yaw_des = Some(goal.yaw);
                 if wrap(goal.yaw - self.pose.yaw).abs() < p.yaw_tolerance
@@ -532,12 +574,15 @@ impl Simulator {
                     self.state = NavState::Reached;
                     self.goal = None;
                     self.path.clear();
+                    self.hold_axis.clear();
                 }
             } else {
                 if d > 1e-9 {
                     v_des = [dx / d * speed, dy / d * speed];
                 }
-                if d > 0.3 || self.path.len() > 1 {
+                if held.is_some() {
+                    yaw_des = held;
+                } else if d > 0.3 || self.path.len() > 1 {
                     yaw_des = Some(heading);
                 } else {
                     yaw_des = Some(goal.yaw);
@@ -636,6 +681,21 @@ impl Simulator {
             wrap(self.odom.yaw + dyaw + er),
         );
         self.pose = next;
+    }
+}
+
+/// Angle (0..=π/2) between heading `yaw` and the axis `axis` (either direction).
+fn axis_error(axis: f64, yaw: f64) -> f64 {
+    let e = wrap(axis - yaw).abs();
+    e.min(std::f64::consts::PI - e)
+}
+
+/// The direction of `axis` (it or its opposite) nearest to heading `yaw`.
+fn nearest_direction(axis: f64, yaw: f64) -> f64 {
+    if wrap(axis - yaw).abs() <= std::f64::consts::FRAC_PI_2 {
+        axis
+    } else {
+        wrap(axis + std::f64::consts::PI)
     }
 }
 
