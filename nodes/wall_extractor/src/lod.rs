@@ -29,6 +29,20 @@ pub struct Lod {
     pub voxel_of: Vec<u32>,
 }
 
+/// `x.floor() as i64` without the libm call `floor` costs on baseline x86-64 (no SSE4.1):
+/// truncation is exact for every finite `f32` (one of magnitude 2^24 or more is an integer
+/// already), and one less for a negative non-integer.
+#[inline]
+fn floor_i64(x: f32) -> i64 {
+    let t = x as i64;
+    if (t as f32) > x {
+        // Saturating: below i64::MIN the cast already saturated.
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
 /// Per-axis cell indices of the lattice of edge `size`, offset to the box's first cell.
 #[derive(Debug, Clone, Copy)]
 struct Lattice {
@@ -46,9 +60,9 @@ impl Lattice {
             });
         }
         let inv = 1.0 / size;
-        let base: [i64; 3] = std::array::from_fn(|a| (bounds.min[a] * inv).floor() as i64);
+        let base: [i64; 3] = std::array::from_fn(|a| floor_i64(bounds.min[a] * inv));
         let dims: [i64; 3] =
-            std::array::from_fn(|a| ((bounds.max[a] * inv).floor() as i64 - base[a] + 1).max(1));
+            std::array::from_fn(|a| (floor_i64(bounds.max[a] * inv) - base[a] + 1).max(1));
         if let Some(a) = (0..3).find(|&a| dims[a] > AXIS_CELLS) {
             return Err(Error::Param {
                 key: "voxel".into(),
@@ -64,7 +78,7 @@ impl Lattice {
     #[inline]
     fn cell(&self, p: &Point3<f32>) -> [i64; 3] {
         std::array::from_fn(|a| {
-            ((p[a] * self.inv).floor() as i64 - self.base[a]).clamp(0, self.dims[a] - 1)
+            (floor_i64(p[a] * self.inv) - self.base[a]).clamp(0, self.dims[a] - 1)
         })
     }
 
@@ -219,6 +233,35 @@ mod tests {
                 assert!((p - c).amax() < 0.03 + 1e-6, "{p:?} in voxel at {c:?}");
             }
             assert!(n.iter().all(|&c| c > 0));
+        }
+    }
+
+    #[test]
+    fn fast_floor_is_floor() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let special = [
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1e-30,
+            1e-30,
+            16_777_215.5,
+            -16_777_216.0,
+            3e9,
+            -3e9,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        let random = (0..100_000)
+            .map(|_| f32::from_bits(rng.gen::<u32>()))
+            .filter(|x| !x.is_nan());
+        for x in special.into_iter().chain(random) {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x:e}");
         }
     }
 
