@@ -202,8 +202,6 @@ pub struct WallReport {
 /// Stage wall and CPU times.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Timings {
-    /// Checking the input.
-    pub check: StageTime,
     /// Segmentation stages.
     pub segment: SegmentTimings,
     /// Flatness of all walls.
@@ -241,16 +239,7 @@ pub fn inspect(
     scan_to_map: &Isometry3<f64>,
     params: &InspectParams,
 ) -> Result<Inspection, Error> {
-    let mut clock = Clock::start();
-    let bad = cloud
-        .points
-        .par_iter()
-        .filter(|p| !p.iter().all(|c| c.is_finite()))
-        .count();
-    if bad > 0 {
-        return Err(Error::NonFinite(bad));
-    }
-    let check = clock.lap();
+    // Non-finite coordinates are refused by the level of detail, in its bounding-box pass.
     let (planes, seg_timings) = segment::extract_planes(cloud, &params.segment)?;
     let mut clock = Clock::start();
     let pick = |c: PlaneClass| planes.iter().find(|p| p.class == c).map(|p| p.plane);
@@ -332,7 +321,6 @@ pub fn inspect(
             .filter(|p| p.class == PlaneClass::Other)
             .count(),
         timings: Timings {
-            check,
             segment: seg_timings,
             flatness,
             match_dims,

@@ -10,7 +10,7 @@
 //! room's cells (a room at 3 cm has a few million) or, for sparse clouds spread over a large
 //! box, a hash map of the occupied cells.
 
-use bimscan_maps::cloud::{bounds_of, Aabb};
+use bimscan_maps::cloud::Aabb;
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -100,14 +100,14 @@ fn dense_limit(points: usize) -> u64 {
     (4 * points as u64).clamp(1 << 20, 1 << 26)
 }
 
-/// The voxel level of detail of edge `size` of `points` (finite coordinates, at most
-/// `u32::MAX` points) and the voxel of every point.
+/// The voxel level of detail of edge `size` of `points` (at most `u32::MAX` points) and the
+/// voxel of every point; [`Error::NonFinite`] when a coordinate is NaN or infinite.
 pub fn voxel_lod(points: &[Point3<f32>], size: f32) -> Result<Lod, Error> {
     voxel_lod_with(points, size, dense_limit(points.len()))
 }
 
 fn voxel_lod_with(points: &[Point3<f32>], size: f32, dense_max: u64) -> Result<Lod, Error> {
-    let Some(bounds) = bounds_of(points) else {
+    let Some(bounds) = finite_bounds(points)? else {
         return Ok(Lod::default());
     };
     if points.len() > u32::MAX as usize {
@@ -139,6 +139,34 @@ fn voxel_lod_with(points: &[Point3<f32>], size: f32, dense_max: u64) -> Result<L
         .map(|(s, n)| Point3::from((s / *n as f64 + origin).cast::<f32>()))
         .collect();
     Ok(Lod { points, voxel_of })
+}
+
+/// The bounding box of `points` (`None` when empty) in the same pass as the check that every
+/// coordinate is finite.
+fn finite_bounds(points: &[Point3<f32>]) -> Result<Option<Aabb>, Error> {
+    let Some(&first) = points.first() else {
+        return Ok(None);
+    };
+    let (min, max, bad) = points
+        .par_iter()
+        .fold(
+            || (first, first, 0usize),
+            |(lo, hi, bad), p| {
+                if p.iter().all(|c| c.is_finite()) {
+                    (lo.inf(p), hi.sup(p), bad)
+                } else {
+                    (lo, hi, bad + 1)
+                }
+            },
+        )
+        .reduce(
+            || (first, first, 0),
+            |(a, b, n), (c, d, m)| (a.inf(&c), b.sup(&d), n + m),
+        );
+    if bad > 0 {
+        return Err(Error::NonFinite(bad));
+    }
+    Ok(Some(Aabb { min, max }))
 }
 
 /// Occupancy over all cells of the box, voxel ids in cell order.
@@ -189,7 +217,7 @@ fn group_hashed(points: &[Point3<f32>], lattice: &Lattice) -> (Vec<u32>, usize) 
 mod tests {
     use super::*;
     use bimscan_maps::cloud::voxel::{voxel_downsample, VoxelParams};
-    use bimscan_maps::cloud::PointCloud;
+    use bimscan_maps::cloud::{bounds_of, PointCloud};
     use rand::{Rng, SeedableRng};
 
     fn cloud(n: usize, seed: u64) -> Vec<Point3<f32>> {
@@ -222,6 +250,7 @@ mod tests {
             },
         )
         .unwrap();
+        assert_eq!(finite_bounds(&pts).unwrap(), bounds_of(&pts));
         for dense_max in [u64::MAX, 0] {
             let lod = voxel_lod_with(&pts, 0.03, dense_max).unwrap();
             assert_eq!(lod.points, maps.cloud.points, "dense_max {dense_max}");
@@ -275,5 +304,10 @@ mod tests {
         let e = voxel_lod(&pts, 1e-7).unwrap_err().to_string();
         assert!(e.contains("cells along axis"), "{e}");
         assert_eq!(voxel_lod(&[], 0.03).unwrap(), Lod::default());
+        let mut nan = pts.clone();
+        nan[7].y = f32::NAN;
+        nan[9].z = f32::INFINITY;
+        let e = voxel_lod(&nan, 0.03).unwrap_err().to_string();
+        assert!(e.contains("2 non-finite points"), "{e}");
     }
 }

@@ -105,7 +105,7 @@ pub struct ExtractedPlane {
 /// Wall and CPU time of the segmentation stages.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SegmentTimings {
-    /// Voxel level of detail (with every point's voxel).
+    /// Voxel level of detail (with every point's voxel and the check that all are finite).
     pub voxel: StageTime,
     /// k-NN index and the one neighbour table normals and region growing share.
     pub knn: StageTime,

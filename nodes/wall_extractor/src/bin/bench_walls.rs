@@ -182,7 +182,6 @@ fn main() -> anyhow::Result<()> {
     let mut a = t_read;
     let mut inspect_total = StageTime::default();
     for (stage, st, out) in [
-        ("check_input", tm.check, String::new()),
         (
             "voxel_lod",
             sg.voxel,
