@@ -297,6 +297,24 @@ pub fn measure(
     })
 }
 
+/// `x.floor() as usize` (negative and NaN give 0) without the libm call `floor` costs on
+/// baseline x86-64: truncation is exact for every f64 (one of magnitude 2^53 or more is an
+/// integer already), one less for a negative non-integer.
+#[inline]
+fn floor_index(x: f64) -> usize {
+    if x >= (1u64 << 63) as f64 {
+        // 2^63 and above: an integer already, beyond i64.
+        return x as usize;
+    }
+    let t = x as i64;
+    let f = if (t as f64) > x {
+        t.saturating_sub(1)
+    } else {
+        t
+    };
+    f.max(0) as usize
+}
+
 fn surface_grid(
     points: &[Point3<f64>],
     frame: WallFrame,
@@ -342,8 +360,8 @@ fn surface_grid(
             |mut acc, chunk| {
                 for p in chunk {
                     let l = frame.local(p);
-                    let iu = (((l.x - u0) / cell).floor() as usize).min(nu - 1);
-                    let iv = (((l.y - v0) / cell).floor() as usize).min(nv - 1);
+                    let iu = floor_index((l.x - u0) / cell).min(nu - 1);
+                    let iv = floor_index((l.y - v0) / cell).min(nv - 1);
                     let cu = u0 + (iu as f64 + 0.5) * cell;
                     let cv = v0 + (iv as f64 + 0.5) * cell;
                     acc[iv * nu + iu].add(l.x - cu, l.y - cv, l.z);
@@ -514,6 +532,32 @@ mod tests {
             }
         }
         pts
+    }
+
+    #[test]
+    fn floor_index_is_floor_as_usize() {
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            3.0,
+            -3.0,
+            1e300,
+            -1e300,
+            f64::NAN,
+            9.0e15 + 0.5,
+        ];
+        for _ in 0..100_000 {
+            x = x
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            values.push(((x >> 11) as f64 / (1u64 << 53) as f64 - 0.3) * 400.0);
+        }
+        for v in values {
+            assert_eq!(floor_index(v), v.floor() as usize, "{v:e}");
+        }
     }
 
     #[test]
