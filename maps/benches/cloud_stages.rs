@@ -6,17 +6,19 @@
 //! stage outputs (`bimscan_sor_kept.u32`, `bimscan_normals.f32`, `bimscan_rg_labels.i32`,
 //! `bimscan_knn16_every100.i32`) that `bench_peers/compare.py` checks against PCL and Open3D.
 //! Prints one JSON line per stage: {"n", "stage", "seconds", "cpu_s", "peak_rss_mb", "out"}.
-//! Like PCL's, every k-NN stage builds its own index inside its time (`kdtree_build` alone is
-//! also reported).
+//! Like PCL's, every k-NN stage builds its own neighbour search inside its time: since
+//! 2026-12-14 that is one `self_knn_table` (`knn_table_k16` alone is also reported, and
+//! `kdtree_build`, the k-d tree the table falls back to). `shared_table_sor_normals_rg` is the
+//! pipelines' way: one k=16 table for SOR, normals and region growing together.
 
-use bimscan_maps::cloud::filters::{statistical_outliers, StatisticalParams};
+use bimscan_maps::cloud::filters::{statistical_outliers_from_table, StatisticalParams};
 use bimscan_maps::cloud::io::pcd::{write_pcd, PcdEncoding};
 use bimscan_maps::cloud::io::ply::{read_ply, write_ply, PlyWriteOptions};
-use bimscan_maps::cloud::normals::{estimate_normals, NormalParams};
-use bimscan_maps::cloud::region_growing::{region_growing, RegionGrowingParams};
+use bimscan_maps::cloud::normals::{estimate_normals_from_table, NormalParams};
+use bimscan_maps::cloud::region_growing::{region_growing_from_table, RegionGrowingParams};
 use bimscan_maps::cloud::tiles::{tile_cloud, TileParams, TileSize};
 use bimscan_maps::cloud::voxel::{voxel_downsample, VoxelParams};
-use bimscan_maps::cloud::{KnnIndex, PointCloud};
+use bimscan_maps::cloud::{self_knn_table, KnnIndex, PointCloud};
 use nalgebra::Point3;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
@@ -219,6 +221,12 @@ fn main() {
             },
             |v| format!("{} points", v.cloud.len()),
         );
+        stage(
+            n,
+            "knn_table_k16_after_voxel_2cm",
+            || self_knn_table(&vox.cloud.points, 16).expect("table"),
+            |t| format!("{} rows", t.len()),
+        );
         drop(vox);
         let index = stage(
             n,
@@ -227,40 +235,38 @@ fn main() {
             |i| format!("{} points", i.len()),
         );
         drop(index);
+        let table = stage(
+            n,
+            "knn_table_k16",
+            || self_knn_table(&cloud.points, 16).expect("table"),
+            |t| format!("{} rows", t.len()),
+        );
+        let sor_params = StatisticalParams {
+            k: 16,
+            std_mul: 1.0,
+        };
+        // SOR with k = 16 neighbours reads 17 columns (the point itself first), as PCL's.
         let sor = stage(
             n,
             "sor_k16",
             || {
-                let index = KnnIndex::build(&cloud.points).expect("index");
-                statistical_outliers(
-                    &cloud.points,
-                    &index,
-                    &StatisticalParams {
-                        k: 16,
-                        std_mul: 1.0,
-                    },
-                )
-                .expect("sor")
+                let t = self_knn_table(&cloud.points, 17).expect("table");
+                statistical_outliers_from_table(&t, &sor_params).expect("sor")
             },
             |m| format!("{} removed", m.removed),
         );
-        let (normals, index) = stage(
+        let normal_params = NormalParams {
+            k: 16,
+            ..Default::default()
+        };
+        let normals = stage(
             n,
             "normals_k16",
             || {
-                let index = KnnIndex::build(&cloud.points).expect("index");
-                let normals = estimate_normals(
-                    &cloud.points,
-                    &index,
-                    &NormalParams {
-                        k: 16,
-                        ..Default::default()
-                    },
-                )
-                .expect("normals");
-                (normals, index)
+                let t = self_knn_table(&cloud.points, 16).expect("table");
+                estimate_normals_from_table(&cloud.points, &t, &normal_params).expect("normals")
             },
-            |m| format!("{} valid", m.0.valid_count()),
+            |m| format!("{} valid", m.valid_count()),
         );
         if let Some(dir) = &write_dir {
             // Not timed: the outputs the comparison script checks.
@@ -275,35 +281,46 @@ fn main() {
             dump(dir, "normals.f32", &nc, f32::to_le_bytes);
             let knn: Vec<u32> = (0..n)
                 .step_by(100)
-                .flat_map(|i| {
-                    index
-                        .nearest(&cloud.points[i], 16)
-                        .into_iter()
-                        .map(|nb| nb.index)
-                })
+                .flat_map(|i| table.row(i).iter().copied())
                 .collect();
             dump(dir, "knn16_every100.i32", &knn, u32::to_le_bytes);
         }
-        drop((sor, index));
+        drop((sor, table));
+        let rg_params = RegionGrowingParams {
+            k: 16,
+            theta_th_deg: 3.0,
+            curvature_th: 1.0,
+            min_size: 50,
+            ..Default::default()
+        };
         let seg = stage(
             n,
             "region_growing_k16",
             || {
-                let p = RegionGrowingParams {
-                    k: 16,
-                    theta_th_deg: 3.0,
-                    curvature_th: 1.0,
-                    min_size: 50,
-                    ..Default::default()
-                };
-                let index = KnnIndex::build(&cloud.points).expect("index");
-                region_growing(&cloud.points, &normals, &index, &p).expect("rg")
+                let t = self_knn_table(&cloud.points, 16).expect("table");
+                region_growing_from_table(&cloud.points, &normals, &t, &rg_params).expect("rg")
             },
             |s| format!("{} segments", s.segments.len()),
         );
         if let Some(dir) = &write_dir {
             dump(dir, "rg_labels.i32", &seg.labels, i32::to_le_bytes);
         }
+        drop(seg);
+        stage(
+            n,
+            "shared_table_sor_normals_rg",
+            || {
+                let mut c = cloud.clone();
+                let t = self_knn_table(&c.points, 17).expect("table");
+                let m = statistical_outliers_from_table(&t, &sor_params).expect("sor");
+                c.retain_mask(&m.keep).expect("mask");
+                let t = t.retain(&m.keep).expect("retain");
+                let nr =
+                    estimate_normals_from_table(&c.points, &t, &normal_params).expect("normals");
+                region_growing_from_table(&c.points, &nr, &t, &rg_params).expect("rg")
+            },
+            |s| format!("{} segments", s.segments.len()),
+        );
     }
     let _ = std::fs::remove_dir_all(&tmp);
 }

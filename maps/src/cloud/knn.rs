@@ -209,8 +209,46 @@ impl KnnTable {
 /// [`radius_outliers_from_table`]: super::filters::radius_outliers_from_table
 /// [`estimate_normals_from_table`]: super::normals::estimate_normals_from_table
 /// [`region_growing_from_table`]: super::region_growing::region_growing_from_table
+///
+/// Scans (surfaces of even density, as after a voxel LoD) are answered over a uniform grid of
+/// cells ([`super::grid_knn`]), several times faster than the k-d tree and with the same rows;
+/// other clouds (tiny ones, extents no grid of 2^20 cells per axis covers) use the tree.
 pub fn self_knn_table(points: &[Point3<f32>], k: usize) -> CloudResult<KnnTable> {
+    check_points(points)?;
+    let k = k.min(points.len());
+    if k == 0 {
+        return Ok(KnnTable {
+            k,
+            ..Default::default()
+        });
+    }
+    if let Some(t) = super::grid_knn::self_table(points, k) {
+        return Ok(t);
+    }
     Ok(KnnIndex::build(points)?.self_table(k, None))
+}
+
+/// The checks of [`KnnIndex::build`]: at most `u32::MAX` points, all finite.
+fn check_points(points: &[Point3<f32>]) -> CloudResult<()> {
+    if points.len() > u32::MAX as usize {
+        return Err(CloudError::param(
+            "points",
+            format!(
+                "{} points exceed the u32 index range: tile the cloud",
+                points.len()
+            ),
+        ));
+    }
+    if let Some(i) = points
+        .par_iter()
+        .position_any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+    {
+        return Err(CloudError::param(
+            "points",
+            format!("point {i} is not finite ({:?})", points[i]),
+        ));
+    }
+    Ok(())
 }
 
 /// Spreads the low 21 bits of `v` to every third bit.
@@ -261,24 +299,7 @@ impl KnnIndex {
     /// Fails on non-finite coordinates (drop them first: readers already do) and on clouds of
     /// more than `u32::MAX` points (tile them).
     pub fn build(points: &[Point3<f32>]) -> CloudResult<Self> {
-        if points.len() > u32::MAX as usize {
-            return Err(CloudError::param(
-                "points",
-                format!(
-                    "{} points exceed the u32 index range: tile the cloud",
-                    points.len()
-                ),
-            ));
-        }
-        if let Some(i) = points
-            .par_iter()
-            .position_any(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
-        {
-            return Err(CloudError::param(
-                "points",
-                format!("point {i} is not finite ({:?})", points[i]),
-            ));
-        }
+        check_points(points)?;
         let centre = bounds_of(points).map_or([0.0; 3], |b| {
             std::array::from_fn(|a| (b.min[a] as f64 + b.max[a] as f64) / 2.0)
         });

@@ -32,6 +32,7 @@
 
 pub mod error;
 pub mod filters;
+pub(crate) mod grid_knn;
 pub mod io;
 pub mod knn;
 pub mod normals;
@@ -208,6 +209,15 @@ impl PointCloud {
         // The mask has one entry per point by construction.
         self.retain_mask(&keep).unwrap_or(0)
     }
+}
+
+/// `x.floor() as i64` without the libm call (the baseline x86-64 target has no floor
+/// instruction): truncate, then step down when truncation went up (negative non-integers).
+/// Exact for every finite `x` within the `i64` range.
+#[inline]
+pub(crate) fn floor_i64(x: f32) -> i64 {
+    let t = x as i64;
+    t - i64::from((t as f32) > x)
 }
 
 /// Bounding box of `points` (parallel), `None` when empty.

@@ -4,7 +4,7 @@
 //! crossing a border are seen whole by at least one tile. Keep a result found in a tile only
 //! when [`Tile::owns`] its anchor point, and nothing is reported twice.
 
-use super::{bounds_of, Aabb, CloudError, CloudResult};
+use super::{bounds_of, floor_i64, Aabb, CloudError, CloudResult};
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 
@@ -59,7 +59,7 @@ struct Grid {
 impl Grid {
     #[inline]
     fn axis(&self, v: f32, a: usize) -> i64 {
-        ((v - self.origin[a]) / self.edge[a]).floor() as i64
+        floor_i64((v - self.origin[a]) / self.edge[a])
     }
 
     #[inline]
@@ -122,61 +122,108 @@ pub fn tile_cloud(points: &[Point3<f32>], params: &TileParams) -> CloudResult<Ve
         edge,
         cells,
     };
-    // (tile id, point) pairs: each point goes to its own tile and to neighbours within overlap.
+    // Each point goes to its own tile and to the neighbours within the overlap. A counting
+    // sort by tile: count per (chunk of points, tile), then every chunk writes its indices at
+    // its own offsets, so each tile's indices come out ascending with no comparison sort.
     let ov = params.overlap;
-    let mut pairs: Vec<(u32, u32)> = points
-        .par_iter()
-        .enumerate()
-        .fold(Vec::new, |mut acc, (i, p)| {
-            let lo: [i64; 3] =
-                std::array::from_fn(|a| grid.axis(p[a] - ov, a).clamp(0, cells[a] as i64 - 1));
-            let hi: [i64; 3] =
-                std::array::from_fn(|a| grid.axis(p[a] + ov, a).clamp(0, cells[a] as i64 - 1));
-            for z in lo[2]..=hi[2] {
-                for y in lo[1]..=hi[1] {
-                    for x in lo[0]..=hi[0] {
-                        acc.push((grid.id([x as u32, y as u32, z as u32]) as u32, i as u32));
+    let span = |p: &Point3<f32>| -> ([i64; 3], [i64; 3]) {
+        (
+            std::array::from_fn(|a| grid.axis(p[a] - ov, a).clamp(0, cells[a] as i64 - 1)),
+            std::array::from_fn(|a| grid.axis(p[a] + ov, a).clamp(0, cells[a] as i64 - 1)),
+        )
+    };
+    let ntiles = total as usize;
+    // Chunks of at least 2^16 points, at most 2^26 counters in all.
+    let max_chunks = ((1usize << 26) / ntiles).max(1);
+    let chunk_len = points.len().div_ceil(max_chunks).max(1 << 16);
+    let chunks = points.len().div_ceil(chunk_len);
+    let counts: Vec<Vec<u32>> = points
+        .par_chunks(chunk_len)
+        .map(|ch| {
+            let mut c = vec![0u32; ntiles];
+            for p in ch {
+                let (lo, hi) = span(p);
+                for z in lo[2]..=hi[2] {
+                    for y in lo[1]..=hi[1] {
+                        for x in lo[0]..=hi[0] {
+                            c[grid.id([x as u32, y as u32, z as u32])] += 1;
+                        }
                     }
                 }
             }
-            acc
+            c
         })
-        .reduce(Vec::new, |mut a, mut b| {
-            a.append(&mut b);
-            a
-        });
-    pairs.par_sort_unstable();
-    let mut tiles = Vec::new();
-    let mut start = 0;
-    while start < pairs.len() {
-        let id = pairs[start].0;
-        let end = start + pairs[start..].partition_point(|e| e.0 == id);
-        let id = id as usize;
-        let (nx, ny) = (cells[0] as usize, cells[1] as usize);
-        let cell = [
-            (id % nx) as u32,
-            ((id / nx) % ny) as u32,
-            (id / (nx * ny)) as u32,
-        ];
-        let min = Point3::from(Vector3::from_fn(|a, _| {
-            grid.origin[a] + cell[a] as f32 * edge[a]
-        }));
-        let core = Aabb {
-            min,
-            max: min + edge,
-        };
-        let margin = Vector3::repeat(ov);
-        tiles.push(Tile {
-            cell,
-            core,
-            extended: Aabb {
-                min: core.min - margin,
-                max: core.max + margin,
-            },
-            indices: pairs[start..end].iter().map(|e| e.1).collect(),
-            grid,
-        });
-        start = end;
+        .collect();
+    let mut tile_start = vec![0usize; ntiles + 1];
+    for t in 0..ntiles {
+        tile_start[t + 1] = tile_start[t] + counts.iter().map(|c| c[t] as usize).sum::<usize>();
     }
+    let mut offsets: Vec<Vec<usize>> = Vec::with_capacity(chunks);
+    let mut running: Vec<usize> = tile_start[..ntiles].to_vec();
+    for c in &counts {
+        offsets.push(running.clone());
+        running
+            .iter_mut()
+            .zip(c)
+            .for_each(|(r, &n)| *r += n as usize);
+    }
+    drop(counts);
+    let mut flat = vec![0u32; tile_start[ntiles]];
+    struct Dst(*mut u32);
+    // SAFETY: chunks write disjoint ranges of `flat` (their own counted slots per tile).
+    unsafe impl Sync for Dst {}
+    let dst = Dst(flat.as_mut_ptr());
+    let dst = &dst;
+    points
+        .par_chunks(chunk_len)
+        .zip(offsets.into_par_iter())
+        .enumerate()
+        .for_each(|(ci, (ch, mut off))| {
+            for (j, p) in ch.iter().enumerate() {
+                let i = (ci * chunk_len + j) as u32;
+                let (lo, hi) = span(p);
+                for z in lo[2]..=hi[2] {
+                    for y in lo[1]..=hi[1] {
+                        for x in lo[0]..=hi[0] {
+                            let t = grid.id([x as u32, y as u32, z as u32]);
+                            // SAFETY: `off[t]` stays inside this chunk's slots for tile `t`
+                            // (counted by the same loop above), all within `flat`.
+                            unsafe { *dst.0.add(off[t]) = i };
+                            off[t] += 1;
+                        }
+                    }
+                }
+            }
+        });
+    let (nx, ny) = (cells[0] as usize, cells[1] as usize);
+    let margin = Vector3::repeat(ov);
+    let tiles = (0..ntiles)
+        .into_par_iter()
+        .filter(|&id| tile_start[id + 1] > tile_start[id])
+        .map(|id| {
+            let cell = [
+                (id % nx) as u32,
+                ((id / nx) % ny) as u32,
+                (id / (nx * ny)) as u32,
+            ];
+            let min = Point3::from(Vector3::from_fn(|a, _| {
+                grid.origin[a] + cell[a] as f32 * edge[a]
+            }));
+            let core = Aabb {
+                min,
+                max: min + edge,
+            };
+            Tile {
+                cell,
+                core,
+                extended: Aabb {
+                    min: core.min - margin,
+                    max: core.max + margin,
+                },
+                indices: flat[tile_start[id]..tile_start[id + 1]].to_vec(),
+                grid,
+            }
+        })
+        .collect();
     Ok(tiles)
 }

@@ -6,7 +6,7 @@
 //! computes it, and voxels come out in PCL's order (by z, then y, then x cell), so both give
 //! the same voxels from the same file.
 
-use super::{bounds_of, Aabb, CloudError, CloudResult, PointCloud};
+use super::{bounds_of, floor_i64, Aabb, CloudError, CloudResult, PointCloud};
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 
@@ -66,9 +66,9 @@ struct Lattice {
 impl Lattice {
     fn new(bounds: &Aabb, size: f32) -> Self {
         let inv = 1.0 / size;
-        let base: [i64; 3] = std::array::from_fn(|a| (bounds.min[a] * inv).floor() as i64);
+        let base: [i64; 3] = std::array::from_fn(|a| floor_i64(bounds.min[a] * inv));
         let axis_bits: [u32; 3] = std::array::from_fn(|a| {
-            let cells = ((bounds.max[a] * inv).floor() as i64 - base[a] + 1).max(1) as u64;
+            let cells = (floor_i64(bounds.max[a] * inv) - base[a] + 1).max(1) as u64;
             64 - cells.leading_zeros()
         });
         Self {
@@ -82,7 +82,7 @@ impl Lattice {
     #[inline]
     fn key(&self, p: &Point3<f32>) -> u64 {
         let c = |a: usize| {
-            (((p[a] * self.inv).floor() as i64 - self.base[a]).clamp(0, AXIS_MAX as i64) as u64)
+            ((floor_i64(p[a] * self.inv) - self.base[a]).clamp(0, AXIS_MAX as i64) as u64)
                 << self.shift[a]
         };
         c(0) | c(1) | c(2)
@@ -91,7 +91,7 @@ impl Lattice {
 
 /// Stably sorts `words` by bits `low..low + bits` (LSD radix sort, 11-bit digits; the
 /// histograms of all digits come from one parallel pass, digits equal in every word are skipped).
-fn radix_sort(words: &mut Vec<u64>, low: u32, bits: u32) {
+pub(crate) fn radix_sort(words: &mut Vec<u64>, low: u32, bits: u32) {
     const DIGIT: u32 = 11;
     const BUCKETS: usize = 1 << DIGIT;
     let passes = bits.div_ceil(DIGIT) as usize;

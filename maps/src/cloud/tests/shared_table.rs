@@ -172,3 +172,89 @@ fn tables_of_the_wrong_shape_are_refused_by_name() {
     assert!(statistical_outliers_from_table(&small, &StatisticalParams::default()).is_ok());
     assert!(self_knn_table(&[], 16).unwrap().is_empty());
 }
+
+#[test]
+fn grid_table_equals_the_tree_table_on_awkward_clouds() {
+    let mut r = rng(24);
+    let mut clouds: Vec<(&str, Vec<Point3<f32>>)> = vec![("mixed", mixed_scene(24))];
+    // Uneven density: a dense patch on a sparse plane, and far stray points.
+    let mut uneven = noisy_plane(
+        &mut r,
+        3_000,
+        Point3::origin(),
+        Vector3::new(5.0, 0.0, 0.0),
+        Vector3::new(0.0, 5.0, 0.0),
+        0.001,
+    );
+    uneven.extend(noisy_plane(
+        &mut r,
+        8_000,
+        Point3::new(1.0, 1.0, 0.0),
+        Vector3::new(0.2, 0.0, 0.0),
+        Vector3::new(0.0, 0.2, 0.0),
+        0.001,
+    ));
+    uneven.push(Point3::new(40.0, -30.0, 12.0));
+    uneven.push(Point3::new(-20.0, 3.0, 0.5));
+    clouds.push(("uneven", uneven));
+    // A lattice with many exact ties, far from the origin (large coordinates).
+    let lattice: Vec<Point3<f32>> = (0..4_096)
+        .map(|i| {
+            Point3::new(
+                1000.0 + (i % 16) as f32 * 0.02,
+                -500.0 + (i / 16 % 16) as f32 * 0.02,
+                30.0 + (i / 256) as f32 * 0.02,
+            )
+        })
+        .collect();
+    clouds.push(("lattice", lattice));
+    // A line (one axis only) and a tiny cluster with coincident points.
+    let line: Vec<Point3<f32>> = (0..2_000)
+        .map(|i| Point3::new(i as f32 * 0.01, 0.5, 0.5))
+        .collect();
+    clouds.push(("line", line));
+    let coincident = vec![Point3::new(1.0, 2.0, 3.0); 300];
+    clouds.push(("coincident", coincident));
+    for (name, pts) in &clouds {
+        for k in [1, 7, 16, 24] {
+            let want = KnnIndex::build(pts).unwrap().self_table(k, None);
+            let got = self_knn_table(pts, k).unwrap();
+            assert_eq!(got.k, want.k, "{name} k={k}");
+            // Where the rows differ the tree has broken a tie at the k-th distance differently
+            // (it fetches one extra neighbour by rotated distance): the grid's row must then be
+            // the brute-force one, with the tree's distances.
+            let mut differ = 0;
+            for i in 0..pts.len() {
+                if got.row(i) == want.row(i) && got.row_sq_dists(i) == want.row_sq_dists(i) {
+                    continue;
+                }
+                differ += 1;
+                let mut brute: Vec<(f32, u32)> = pts
+                    .iter()
+                    .enumerate()
+                    .map(|(j, p)| ((p - pts[i]).norm_squared(), j as u32))
+                    .collect();
+                brute.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let (bd, bi): (Vec<f32>, Vec<u32>) = brute.into_iter().take(k).unzip();
+                assert_eq!(
+                    (got.row(i), got.row_sq_dists(i)),
+                    (&bi[..], &bd[..]),
+                    "{name} k={k} row {i}"
+                );
+                assert_eq!(
+                    want.row_sq_dists(i),
+                    &bd[..],
+                    "{name} k={k} row {i}: tree distances"
+                );
+            }
+            // Ties decide only on the lattice (and on coincident points, where the tree keeps
+            // index order too).
+            assert!(
+                matches!(*name, "lattice" | "coincident") || differ * 100 <= pts.len(),
+                "{name} k={k}: {differ} rows differ"
+            );
+        }
+    }
+    let e = self_knn_table(&[Point3::new(0.0, f32::NAN, 0.0)], 4).unwrap_err();
+    assert!(e.to_string().contains("not finite"), "{e}");
+}
