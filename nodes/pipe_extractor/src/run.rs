@@ -13,6 +13,7 @@ use bimscan_bim::rules::{Catalogue, RuleSet};
 use bimscan_maps::cloud::io::ply::{read_ply_with, write_ply, PlyWriteOptions};
 use bimscan_maps::cloud::io::read_cloud;
 use bimscan_maps::cloud::tiles::tile_cloud;
+use bimscan_maps::cloud::voxel::voxel_downsample;
 use bimscan_maps::cloud::PointCloud;
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
@@ -171,7 +172,7 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
             ));
         }
     }
-    let stages = TileStages {
+    let mut stages = TileStages {
         lod: if runs(Component::Lod, opts) {
             p.lod
         } else {
@@ -256,11 +257,29 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
         if opts.to.is_some_and(|t| t < Component::Tiling) {
             return finish_early(out, timer, opts);
         }
-        let tiles = match (
-            &p.tiling,
-            runs(Component::Tiling, opts) && given_normals.is_none(),
-        ) {
-            (Some(tp), true) => tile_cloud(&cloud.points, tp).map_err(cloud_err)?,
+        let tiling = p
+            .tiling
+            .as_ref()
+            .filter(|_| runs(Component::Tiling, opts) && given_normals.is_none());
+        // A LoD by voxel size is done once on the whole cloud before tiling: its lattice is
+        // global, so every tile's core gets the same voxels as a LoD per tile would give (only
+        // voxels cut by a tile's outer margin differ, and those points are not the tile's), the
+        // overlap is not downsampled twice, and tiling sorts the smaller cloud. A LoD by point
+        // count stays per tile (its voxel size depends on the tile's points).
+        let mut global_lod = None;
+        if let (Some(_), Some(l)) = (tiling, stages.lod) {
+            if l.size.is_some() && l.point_count.is_none() {
+                // Too large an extent for one lattice (over 2^21 voxels per axis): per tile.
+                if let Ok(v) = voxel_downsample(&cloud, &l) {
+                    cloud = v.cloud;
+                    global_lod = Some(cloud.len());
+                    stages.lod = None;
+                    timer.lap("lod (whole cloud, before tiling)");
+                }
+            }
+        }
+        let tiles = match tiling {
+            Some(tp) => tile_cloud(&cloud.points, tp).map_err(cloud_err)?,
             _ => Vec::new(),
         };
         timer.lap("tiling");
@@ -365,6 +384,9 @@ pub fn run(p: &Pipeline, opts: &RunOptions) -> Result<RunOutput> {
                 }));
             }
             leftovers.extend(r.leftovers.iter().copied());
+        }
+        if let Some(n) = global_lod {
+            out.stats.after_lod = n;
         }
         // Ids = segment ids in segments.ply; dropped fits keep their slot then go.
         for (k, pp) in pipes.iter_mut().enumerate() {

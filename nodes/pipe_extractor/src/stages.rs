@@ -7,12 +7,14 @@ use crate::geometry::{pipe_from_fit, GeometryParams};
 use crate::model::Pipe;
 use bimscan_bim::rules::Catalogue;
 use bimscan_maps::cloud::filters::{
-    crop_box, radius_outliers, statistical_outliers, StatisticalParams,
+    crop_box, radius_outliers_from_table, statistical_outliers_from_table, StatisticalParams,
 };
-use bimscan_maps::cloud::normals::{estimate_normals, NormalParams};
-use bimscan_maps::cloud::region_growing::{region_growing, RegionGrowingParams, UNSEGMENTED};
+use bimscan_maps::cloud::normals::{estimate_normals_from_table, NormalParams};
+use bimscan_maps::cloud::region_growing::{
+    region_growing_from_table, RegionGrowingParams, UNSEGMENTED,
+};
 use bimscan_maps::cloud::voxel::{voxel_downsample, VoxelParams};
-use bimscan_maps::cloud::{Aabb, KnnIndex, PointCloud};
+use bimscan_maps::cloud::{self_knn_table, Aabb, KnnTable, PointCloud};
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -238,28 +240,49 @@ fn rg_params(s: &SegmentationParams) -> RegionGrowingParams {
     }
 }
 
-fn apply_filters(cloud: &mut PointCloud, f: &FilterParams) -> Result<usize> {
+/// Applies the box filters, then the k-NN filters from one self k-NN table of `k_later`
+/// columns or more (the most any later stage needs, 0 for none). Returns the points removed and
+/// the table of the kept points (`KnnTable::retain`: a point next to a removed outlier has one
+/// neighbour fewer), when one was built.
+fn apply_filters(
+    cloud: &mut PointCloud,
+    f: &FilterParams,
+    k_later: usize,
+) -> Result<(usize, Option<KnnTable>)> {
     let before = cloud.len();
     for b in &f.boxes {
         let aabb = Aabb::new(Point3::from(b.min), Point3::from(b.max));
         let mask = crop_box(&cloud.points, &aabb, b.mode == BoxMode::Inner);
         cloud.retain_mask(&mask.keep).map_err(cloud_err)?;
     }
+    let mut table = None;
     if (f.statistical.is_some() || f.radius.is_some()) && cloud.len() > 1 {
-        let index = KnnIndex::build(&cloud.points).map_err(cloud_err)?;
+        let k = [
+            f.statistical.map_or(0, |s| s.k + 1),
+            f.radius.map_or(0, |r| r.min_count + 1),
+            k_later,
+        ]
+        .into_iter()
+        .max()
+        .unwrap_or(0);
+        let t = self_knn_table(&cloud.points, k).map_err(cloud_err)?;
         let mut keep = vec![true; cloud.len()];
         if let Some(sp) = &f.statistical {
-            let m = statistical_outliers(&cloud.points, &index, sp).map_err(cloud_err)?;
+            let m = statistical_outliers_from_table(&t, sp).map_err(cloud_err)?;
             keep.iter_mut().zip(&m.keep).for_each(|(k, m)| *k &= *m);
         }
         if let Some(rp) = &f.radius {
-            let m = radius_outliers(&cloud.points, &index, rp.distance, rp.min_count)
-                .map_err(cloud_err)?;
+            let m = radius_outliers_from_table(&t, rp.distance, rp.min_count).map_err(cloud_err)?;
             keep.iter_mut().zip(&m.keep).for_each(|(k, m)| *k &= *m);
         }
-        cloud.retain_mask(&keep).map_err(cloud_err)?;
+        let removed = cloud.retain_mask(&keep).map_err(cloud_err)?;
+        table = Some(if removed > 0 {
+            t.retain(&keep).map_err(cloud_err)?
+        } else {
+            t
+        });
     }
-    Ok(before - cloud.len())
+    Ok((before - cloud.len(), table))
 }
 
 /// True when at least `fraction` of the segment lies within `tol` of its least-squares plane.
@@ -300,6 +323,17 @@ pub fn process_tile(
         ..Default::default()
     };
     let restarted = given_normals.is_some();
+    use crate::config::Component;
+    let normal_k = s.normals.unwrap_or_default().k;
+    let seg_k = s.segmentation.clone().unwrap_or_default().k;
+    // Columns the stages after filtering will read from the shared table.
+    let k_later = match s.stop_after {
+        Some(t) if t < Component::Normals => 0,
+        Some(Component::Normals) => normal_k,
+        _ if given_segments.is_some() => 0,
+        _ => normal_k.max(seg_k),
+    };
+    let mut table: Option<KnnTable> = None;
     let mut clock = std::time::Instant::now();
     let mut lap = |acc: &mut f64| {
         let now = std::time::Instant::now();
@@ -315,14 +349,22 @@ pub fn process_tile(
         stats.after_lod = cloud.len();
         lap(&mut stats.lod_s);
         if let Some(f) = &s.filtering {
-            stats.filtered = apply_filters(&mut cloud, f)?;
+            let (removed, t) = apply_filters(&mut cloud, f, k_later)?;
+            stats.filtered = removed;
+            table = t;
         }
         lap(&mut stats.filtering_s);
     } else {
         stats.after_lod = cloud.len();
     }
+    // One k-NN table for normals and region growing (shared with the filters when they ran).
+    let mut table_for = |points: &[Point3<f32>], k: usize| -> Result<KnnTable> {
+        match table.take() {
+            Some(t) if t.k >= k.min(points.len()) && t.len() == points.len() => Ok(t),
+            _ => self_knn_table(points, k).map_err(cloud_err),
+        }
+    };
     let n = cloud.len();
-    use crate::config::Component;
     if s.stop_after.is_some_and(|t| t < Component::Normals) {
         return Ok(TileResult {
             points: cloud.points,
@@ -333,8 +375,8 @@ pub fn process_tile(
         });
     }
     if s.stop_after == Some(Component::Normals) {
-        let index = KnnIndex::build(&cloud.points).map_err(cloud_err)?;
-        let nr = estimate_normals(&cloud.points, &index, &s.normals.unwrap_or_default())
+        let t = table_for(&cloud.points, normal_k)?;
+        let nr = estimate_normals_from_table(&cloud.points, &t, &s.normals.unwrap_or_default())
             .map_err(cloud_err)?;
         return Ok(TileResult {
             points: cloud.points,
@@ -365,13 +407,14 @@ pub fn process_tile(
             (nr, None, segs)
         }
         _ => {
-            let index = KnnIndex::build(&cloud.points).map_err(cloud_err)?;
+            let t = table_for(&cloud.points, normal_k.max(seg_k))?;
             let np = s.normals.unwrap_or_default();
-            let nr = estimate_normals(&cloud.points, &index, &np).map_err(cloud_err)?;
+            let nr = estimate_normals_from_table(&cloud.points, &t, &np).map_err(cloud_err)?;
             lap(&mut stats.normals_s);
             let seg_params = s.segmentation.clone().unwrap_or_default();
-            let seg = region_growing(&cloud.points, &nr, &index, &rg_params(&seg_params))
+            let seg = region_growing_from_table(&cloud.points, &nr, &t, &rg_params(&seg_params))
                 .map_err(cloud_err)?;
+            drop(t);
             lap(&mut stats.segmentation_s);
             (nr.normals, Some(nr.curvature), seg.segments)
         }
