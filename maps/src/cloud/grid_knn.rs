@@ -191,9 +191,9 @@ struct Rows(*mut u32, *mut f32);
 // are a permutation of the cloud), see `self_table`.
 unsafe impl Sync for Rows {}
 
-/// The exact self k-NN table of `points` (k already clamped to `1..=len`), or `None` when the
-/// cloud has no usable grid (then use the k-d tree).
-pub(crate) fn self_table(points: &[Point3<f32>], k: usize) -> Option<KnnTable> {
+/// Sorts `points` into the grid for queries with `k` neighbours; `None` for clouds the grid
+/// does not suit (tiny, or extents past 2^20 cells per axis).
+fn prepare(points: &[Point3<f32>], k: usize) -> Option<Ctx> {
     let n = points.len();
     if k == 0 || k > n || n < 256 {
         return None;
@@ -240,22 +240,58 @@ pub(crate) fn self_table(points: &[Point3<f32>], k: usize) -> Option<KnnTable> {
     let ys: Vec<f32> = order.par_iter().map(|&i| points[i as usize].y).collect();
     let zs: Vec<f32> = order.par_iter().map(|&i| points[i as usize].z).collect();
 
+    Some(Ctx {
+        row_first: row_first(&grid, &cell_keys),
+        grid,
+        cell_keys,
+        cell_start,
+        xs,
+        ys,
+        zs,
+        order,
+        k,
+        margin,
+    })
+}
+
+/// The exact `k` nearest (rows as `(squared distance bits << 32 | index)` words, ascending)
+/// of the points `queries` of `points`, or `None` when the grid does not suit the cloud.
+pub(crate) fn exact_rows(
+    points: &[Point3<f32>],
+    k: usize,
+    queries: &[u32],
+) -> Option<Vec<Vec<u64>>> {
+    let ctx = prepare(points, k)?;
+    let mut position = vec![0u32; points.len()];
+    for (p, &i) in ctx.order.iter().enumerate() {
+        position[i as usize] = p as u32;
+    }
+    Some(
+        queries
+            .par_iter()
+            .map(|&i| {
+                let p = position[i as usize] as usize;
+                let q = Point3::new(ctx.xs[p], ctx.ys[p], ctx.zs[p]);
+                let mut best = Vec::new();
+                ctx.exhaustive(&q, p, ctx.grid.cell(&q), &mut best);
+                best
+            })
+            .collect(),
+    )
+}
+
+/// The exact self k-NN table of `points` (k already clamped to `1..=len`), or `None` when the
+/// cloud has no usable grid (then use the k-d tree).
+pub(crate) fn self_table(points: &[Point3<f32>], k: usize) -> Option<KnnTable> {
+    let n = points.len();
+    let ctx = prepare(points, k)?;
+    let (grid, cell_keys, cell_start, order) =
+        (&ctx.grid, &ctx.cell_keys, &ctx.cell_start, &ctx.order);
+    let (xs, ys, zs, margin) = (&ctx.xs, &ctx.ys, &ctx.zs, ctx.margin);
     let mut indices = vec![u32::MAX; n * k];
     let mut sq_dists = vec![f32::INFINITY; n * k];
     let rows = Rows(indices.as_mut_ptr(), sq_dists.as_mut_ptr());
     let rows = &rows;
-    let ctx = Ctx {
-        grid: &grid,
-        cell_keys: &cell_keys,
-        cell_start: &cell_start,
-        xs: &xs,
-        ys: &ys,
-        zs: &zs,
-        order: &order,
-        row_first: row_first(&grid, &cell_keys),
-        k,
-        margin,
-    };
     let chunks = cell_keys.len().div_ceil(CELL_CHUNK);
     let write_row = |p: usize, best: &[u64]| {
         let i = order[p] as usize;
@@ -367,21 +403,21 @@ pub(crate) fn self_table(points: &[Point3<f32>], k: usize) -> Option<KnnTable> {
     })
 }
 
-struct Ctx<'a> {
-    grid: &'a Grid,
-    cell_keys: &'a [u64],
-    cell_start: &'a [u32],
-    xs: &'a [f32],
-    ys: &'a [f32],
-    zs: &'a [f32],
-    order: &'a [u32],
+struct Ctx {
+    grid: Grid,
+    cell_keys: Vec<u64>,
+    cell_start: Vec<u32>,
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
+    order: Vec<u32>,
     /// Per (y, z) row, the first cell of the row (dense, `ny * nz + 1` entries), when small.
     row_first: Option<Vec<u32>>,
     k: usize,
     margin: f64,
 }
 
-impl Ctx<'_> {
+impl Ctx {
     /// The `k` nearest of the candidates (runs of sorted positions) closer than `sqrt(limit)`
     /// to the point at sorted position `p`, as `(squared distance bits << 32 | cloud index)`
     /// words, ascending, into `best` (fewer when fewer candidates are that close).
@@ -419,7 +455,7 @@ impl Ctx<'_> {
 
     /// Runs of sorted positions of the points in the cells within `r` of `c` on every axis.
     fn block_ranges(&self, c: [u64; 3], r: u64, ranges: &mut Vec<(usize, usize)>) {
-        let g = self.grid;
+        let g = &self.grid;
         ranges.clear();
         let lo: [u64; 3] = std::array::from_fn(|a| c[a].saturating_sub(r));
         let hi: [u64; 3] = std::array::from_fn(|a| (c[a] + r).min(g.n[a] - 1));
@@ -465,7 +501,7 @@ impl Ctx<'_> {
     /// The exact `k` nearest of `q` (sorted position `p`, in cell `c`) by blocks grown until
     /// they hold them.
     fn exhaustive(&self, q: &Point3<f32>, p: usize, c: [u64; 3], best: &mut Vec<u64>) {
-        let g = self.grid;
+        let g = &self.grid;
         let span = g.n.iter().copied().max().unwrap_or(1);
         let mut r: u64 = 2;
         let mut ranges = Vec::new();

@@ -198,6 +198,71 @@ impl KnnTable {
     }
 }
 
+impl KnnTable {
+    /// [`KnnTable::retain`] made exact: rows that lost neighbours to the filter so that fewer
+    /// than `need` remain (of a kept cloud of more than `need` points) are recomputed over
+    /// `kept` (the filtered cloud's points, as `retain_mask` leaves them), so the first `need`
+    /// entries of every row are that cloud's exact `need` nearest (the full row width when the
+    /// row was recomputed). With a few more columns than the later stages read, few rows need
+    /// it.
+    pub fn retain_exact(
+        &self,
+        keep: &[bool],
+        kept: &[Point3<f32>],
+        need: usize,
+    ) -> CloudResult<KnnTable> {
+        let mut t = self.retain(keep)?;
+        if t.len() != kept.len() {
+            return Err(CloudError::param(
+                "kept",
+                format!("{} points, the mask keeps {}", kept.len(), t.len()),
+            ));
+        }
+        let need = need.min(t.k).min(kept.len());
+        let k = t.k.min(kept.len());
+        let short: Vec<u32> = (0..t.len() as u32)
+            .into_par_iter()
+            .filter(|&i| t.row(i as usize).get(need.max(1) - 1) == Some(&u32::MAX))
+            .collect();
+        if short.is_empty() || k == 0 {
+            return Ok(t);
+        }
+        let rows: Vec<Vec<(u32, f32)>> = match super::grid_knn::exact_rows(kept, k, &short) {
+            Some(rows) => rows
+                .into_iter()
+                .map(|r| {
+                    r.into_iter()
+                        .map(|w| (w as u32, f32::from_bits((w >> 32) as u32)))
+                        .collect()
+                })
+                .collect(),
+            None => {
+                let index = KnnIndex::build(kept)?;
+                short
+                    .par_iter()
+                    .map(|&i| {
+                        index
+                            .nearest(&kept[i as usize], k)
+                            .into_iter()
+                            .map(|nb| (nb.index, nb.sq_dist))
+                            .collect()
+                    })
+                    .collect()
+            }
+        };
+        let width = t.k;
+        for (&i, row) in short.iter().zip(rows) {
+            let at = i as usize * width;
+            for slot in 0..width {
+                let (ix, d) = row.get(slot).copied().unwrap_or((u32::MAX, f32::INFINITY));
+                t.indices[at + slot] = ix;
+                t.sq_dists[at + slot] = d;
+            }
+        }
+        Ok(t)
+    }
+}
+
 /// The `k` nearest neighbours of every point of `points` (itself first), as a table in cloud
 /// order: the same table as `KnnIndex::build(points)?.self_table(k, None)`, computed the
 /// fastest way available. Build it once with the largest `k` any later stage needs and pass it

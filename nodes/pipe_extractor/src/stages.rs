@@ -240,10 +240,17 @@ fn rg_params(s: &SegmentationParams) -> RegionGrowingParams {
     }
 }
 
+/// Extra columns of the shared k-NN table beyond what the later stages read: after the
+/// filter drops its outliers, a row still holds the exact `k` nearest of the kept points
+/// unless more than this many of its first `k + SHARED_EXTRA` were removed, and only those
+/// rows are recomputed (`KnnTable::retain_exact`). Rows left one or two short (plain
+/// `retain`) moved normals and segments at silhouette edges enough to split a pipe in the
+/// known-answer scenes (seeds 2 and 5).
+const SHARED_EXTRA: usize = 4;
+
 /// Applies the box filters, then the k-NN filters from one self k-NN table of `k_later`
 /// columns or more (the most any later stage needs, 0 for none). Returns the points removed and
-/// the table of the kept points (`KnnTable::retain`: a point next to a removed outlier has one
-/// neighbour fewer), when one was built.
+/// the exact table of the kept points (`KnnTable::retain_exact`), when one was built.
 fn apply_filters(
     cloud: &mut PointCloud,
     f: &FilterParams,
@@ -260,7 +267,11 @@ fn apply_filters(
         let k = [
             f.statistical.map_or(0, |s| s.k + 1),
             f.radius.map_or(0, |r| r.min_count + 1),
-            k_later,
+            if k_later > 0 {
+                k_later + SHARED_EXTRA
+            } else {
+                0
+            },
         ]
         .into_iter()
         .max()
@@ -277,7 +288,8 @@ fn apply_filters(
         }
         let removed = cloud.retain_mask(&keep).map_err(cloud_err)?;
         table = Some(if removed > 0 {
-            t.retain(&keep).map_err(cloud_err)?
+            t.retain_exact(&keep, &cloud.points, k_later)
+                .map_err(cloud_err)?
         } else {
             t
         });

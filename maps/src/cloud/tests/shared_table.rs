@@ -258,3 +258,36 @@ fn grid_table_equals_the_tree_table_on_awkward_clouds() {
     let e = self_knn_table(&[Point3::new(0.0, f32::NAN, 0.0)], 4).unwrap_err();
     assert!(e.to_string().contains("not finite"), "{e}");
 }
+
+#[test]
+fn exactly_retained_table_equals_the_filtered_clouds_table() {
+    let pts = mixed_scene(25);
+    let table = self_knn_table(&pts, 20).unwrap();
+    // Drop one point in eight at random: many rows lose more than the 4 spare columns.
+    let mut r = rng(26);
+    let keep: Vec<bool> = (0..pts.len()).map(|_| r.gen::<f32>() > 0.125).collect();
+    let sor = crate::cloud::filters::FilterMask {
+        removed: keep.iter().filter(|k| !**k).count(),
+        keep,
+    };
+    let mut cloud = PointCloud::from_points(pts.clone());
+    cloud.retain_mask(&sor.keep).unwrap();
+    let plain = table.retain(&sor.keep).unwrap();
+    let exact_rows = table.retain_exact(&sor.keep, &cloud.points, 16).unwrap();
+    let want = KnnIndex::build(&cloud.points).unwrap().self_table(16, None);
+    let short = (0..cloud.len())
+        .filter(|&i| plain.row(i)[15] == u32::MAX)
+        .count();
+    assert!(short > 0, "the test should have rows the filter shortened");
+    for i in 0..cloud.len() {
+        assert_eq!(exact_rows.row(i)[..16], *want.row(i), "row {i}");
+        assert_eq!(
+            exact_rows.row_sq_dists(i)[..16],
+            *want.row_sq_dists(i),
+            "row {i}"
+        );
+    }
+    assert!(table
+        .retain_exact(&sor.keep, &cloud.points[1..], 16)
+        .is_err());
+}
