@@ -89,52 +89,66 @@ impl Lattice {
     }
 }
 
-/// Stably sorts `words` by bits `low..low + bits` (LSD radix sort, 11-bit digits; the
-/// histograms of all digits come from one parallel pass, digits equal in every word are skipped).
+/// Stably sorts `words` by bits `low..low + bits` (LSD radix sort, 11-bit digits). Each pass
+/// counts its digit per chunk of words and every chunk scatters its own words to its own
+/// offsets, chunks in parallel (stable: chunks are in order and each keeps its order); digits
+/// equal in every word are skipped.
 pub(crate) fn radix_sort(words: &mut Vec<u64>, low: u32, bits: u32) {
     const DIGIT: u32 = 11;
     const BUCKETS: usize = 1 << DIGIT;
     let passes = bits.div_ceil(DIGIT) as usize;
-    if passes == 0 || words.len() < 2 {
+    let n = words.len();
+    if passes == 0 || n < 2 {
         return;
     }
-    let digit = |w: u64, pass: usize| ((w >> (low + pass as u32 * DIGIT)) as usize) & (BUCKETS - 1);
-    let counts: Vec<Vec<usize>> = words
-        .par_chunks(1 << 16)
-        .fold(
-            || vec![vec![0usize; BUCKETS]; passes],
-            |mut c, chunk| {
-                for &w in chunk {
-                    for (pass, cp) in c.iter_mut().enumerate() {
-                        cp[digit(w, pass)] += 1;
-                    }
+    let chunk = n
+        .div_ceil(rayon::current_num_threads().max(1) * 4)
+        .max(1 << 14);
+    let mut scratch = vec![0u64; n];
+    struct Dst(*mut u64);
+    // SAFETY: chunks write disjoint slots (their own offsets per digit), see below.
+    unsafe impl Sync for Dst {}
+    for pass in 0..passes {
+        let shift = low + pass as u32 * DIGIT;
+        let digit = |w: u64| ((w >> shift) as usize) & (BUCKETS - 1);
+        let counts: Vec<Vec<usize>> = words
+            .par_chunks(chunk)
+            .map(|c| {
+                let mut h = vec![0usize; BUCKETS];
+                for &w in c {
+                    h[digit(w)] += 1;
                 }
-                c
-            },
-        )
-        .reduce(
-            || vec![vec![0usize; BUCKETS]; passes],
-            |mut a, b| {
-                for (x, y) in a.iter_mut().zip(b) {
-                    x.iter_mut().zip(y).for_each(|(p, q)| *p += q);
-                }
-                a
-            },
-        );
-    let mut scratch = vec![0u64; words.len()];
-    for (pass, mut offsets) in counts.into_iter().enumerate() {
-        if offsets.contains(&words.len()) {
+                h
+            })
+            .collect();
+        let mut offsets = counts.clone();
+        let mut sum = 0;
+        let mut skip = false;
+        for d in 0..BUCKETS {
+            let total: usize = counts.iter().map(|h| h[d]).sum();
+            skip |= total == n;
+            for (o, h) in offsets.iter_mut().zip(&counts) {
+                o[d] = sum;
+                sum += h[d];
+            }
+        }
+        if skip {
             continue;
         }
-        let mut sum = 0;
-        for c in offsets.iter_mut() {
-            (*c, sum) = (sum, sum + *c);
-        }
-        for &w in words.iter() {
-            let d = digit(w, pass);
-            scratch[offsets[d]] = w;
-            offsets[d] += 1;
-        }
+        let dst = Dst(scratch.as_mut_ptr());
+        let dst = &dst;
+        words
+            .par_chunks(chunk)
+            .zip(offsets.into_par_iter())
+            .for_each(|(c, mut off)| {
+                for &w in c {
+                    let d = digit(w);
+                    // SAFETY: `off[d]` runs over this chunk's slots for digit `d` (counted
+                    // above), disjoint from every other chunk's and inside `scratch` (n words).
+                    unsafe { *dst.0.add(off[d]) = w };
+                    off[d] += 1;
+                }
+            });
         std::mem::swap(words, &mut scratch);
     }
 }
