@@ -5,7 +5,9 @@
 use std::path::Path;
 
 use bimscan_maps::grid::{GridGeometry, OccupancyGrid, FREE, OCCUPIED};
-use bimscan_sim_base::{drive_route_with, Pose2, RobotModel, SimParams, Simulator, World, WorldSpec};
+use bimscan_sim_base::{
+    drive_route_with, Pose2, RobotModel, SimParams, Simulator, World, WorldSpec,
+};
 
 /// 10 x 8 m at 5 cm: a corridor (y 2.125..3.875, 1.75 m) between 0.25 m walls; a 0.9 m
 /// door into the north room at x 6.0..6.9 and one into the south room at x 2.0..2.9.
