@@ -103,6 +103,18 @@ where
     (e.smallest.cast::<f32>(), e.surface_variation() as f32)
 }
 
+/// `normal` at `q` flipped, if need be, to face `viewpoint` (unchanged without one).
+fn towards_viewpoint(
+    normal: Vector3<f32>,
+    q: Point3<f32>,
+    viewpoint: Option<Point3<f32>>,
+) -> Vector3<f32> {
+    match viewpoint {
+        Some(v) if normal.dot(&(v - q)) < 0.0 => -normal,
+        _ => normal,
+    }
+}
+
 /// Estimates normals and curvature of every point of `points`, using `index` built over the
 /// same points.
 pub fn estimate_normals(
@@ -117,12 +129,8 @@ pub fn estimate_normals(
     let sorted = index.sorted_points();
     let per_position: Vec<[f32; 4]> = index.map_self_nearest(params.k, params.radius, |p, hits| {
         let q = sorted[p];
-        let (mut normal, curv) = normal_from_points(q, hits.iter().map(|h| sorted[h.2 as usize]));
-        if let Some(v) = params.viewpoint {
-            if normal.dot(&(v - q)) < 0.0 {
-                normal = -normal;
-            }
-        }
+        let (normal, curv) = normal_from_points(q, hits.iter().map(|h| sorted[h.2 as usize]));
+        let normal = towards_viewpoint(normal, q, params.viewpoint);
         [normal.x, normal.y, normal.z, curv]
     });
     let per_point = index.to_cloud_order(&per_position);
@@ -160,13 +168,8 @@ pub fn estimate_normals_from_table(
                 .take_while(|(&j, _)| j != u32::MAX)
                 .filter(|(_, &d)| d <= r2)
                 .map(|(&j, _)| points[j as usize]);
-            let (mut normal, curv) = normal_from_points(q, nbs);
-            if let Some(v) = params.viewpoint {
-                if normal.dot(&(v - q)) < 0.0 {
-                    normal = -normal;
-                }
-            }
-            (normal, curv)
+            let (normal, curv) = normal_from_points(q, nbs);
+            (towards_viewpoint(normal, q, params.viewpoint), curv)
         })
         .unzip();
     Ok(Normals { normals, curvature })

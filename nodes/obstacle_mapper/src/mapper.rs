@@ -1,5 +1,6 @@
 //! The obstacle mapper: gate each scan by its wall-hit ratio, integrate the accepted ones.
 
+use bimscan_maps::grid::morphology::{dilate, Element, Mask};
 use bimscan_maps::grid::{OccupancyGrid, FREE, OCCUPIED, UNKNOWN};
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -504,27 +505,19 @@ impl ObstacleMapper {
                 out.data[i] = OCCUPIED;
             }
         }
-        let g = &self.map.geometry;
-        let r = (self.params.unseen_near_obstacle_m / g.resolution).floor() as isize;
-        if r > 0 {
-            let disc: Vec<(isize, isize)> = (-r..=r)
-                .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
-                .filter(|&(dx, dy)| dx * dx + dy * dy <= r * r)
-                .collect();
-            let (w, h) = (g.width as isize, g.height as isize);
-            for b in &blobs {
-                for &i in &b.cells {
-                    let (c, row) = ((i % g.width) as isize, (i / g.width) as isize);
-                    for &(dx, dy) in &disc {
-                        let (x, y) = (c + dx, row + dy);
-                        if x < 0 || y < 0 || x >= w || y >= h {
-                            continue;
-                        }
-                        let j = (y * w + x) as usize;
-                        if out.data[j] == FREE && !self.layer.was_seen_free(j) {
-                            out.data[j] = UNKNOWN;
-                        }
-                    }
+        if self.params.unseen_near_obstacle_m > 0.0 {
+            let g = &self.map.geometry;
+            let mut seen = Mask::new(g.width, g.height);
+            for &i in blobs.iter().flat_map(|b| b.cells.iter()) {
+                seen.data[i] = true;
+            }
+            let near = dilate(
+                &seen,
+                Element::disc_m(self.params.unseen_near_obstacle_m, g.resolution),
+            );
+            for (j, v) in out.data.iter_mut().enumerate() {
+                if near.data[j] && *v == FREE && !self.layer.was_seen_free(j) {
+                    *v = UNKNOWN;
                 }
             }
         }

@@ -72,27 +72,19 @@ pub fn plan(
     min_clearance: f64,
     preferred_clearance: f64,
 ) -> Result<Vec<[f64; 2]>, SimError> {
-    let cells = astar(
+    // No cell is tight below a zero turning clearance: one free stretch, shortcut.
+    plan_route(
         g,
         clearance,
         start,
+        None,
         goal,
+        None,
         min_clearance,
         preferred_clearance,
-    )?;
-    let pts = centres(g, &cells);
-    let keep = shortcut(
-        g,
-        clearance,
-        &pts,
-        &cells,
-        min_clearance,
-        preferred_clearance,
-    );
-    let mut out: Vec<[f64; 2]> = keep.iter().map(|&i| pts[i]).collect();
-    out[0] = start;
-    *out.last_mut().expect("non-empty") = goal;
-    Ok(out)
+        0.0,
+    )
+    .map(|route| route.points)
 }
 
 /// [`plan`], then every run of cells with less clearance than `turn_clearance` (the
