@@ -126,7 +126,15 @@ pub fn vertical_faces(mesh: &TriMesh, min_area: f64) -> Vec<WallFace> {
             }
         })
         .collect();
-    faces.sort_by(|a, b| b.area.total_cmp(&a.area));
+    // Largest first; ties (the two faces of a straight wall have the same area) broken by the
+    // normal and offset so that the result does not depend on the hash map's iteration order.
+    faces.sort_by(|a, b| {
+        b.area
+            .total_cmp(&a.area)
+            .then(a.normal[0].total_cmp(&b.normal[0]))
+            .then(a.normal[1].total_cmp(&b.normal[1]))
+            .then(a.offset.total_cmp(&b.offset))
+    });
     faces
 }
 
@@ -199,6 +207,17 @@ mod tests {
         TriMesh {
             vertices,
             triangles,
+        }
+    }
+
+    #[test]
+    fn equal_faces_give_the_same_axis_whatever_the_hash_order() {
+        // Every std HashMap gets its own random seed, so repeated calls see different bin
+        // orders; the two 15 m² faces tie on area and must not swap the axis direction.
+        let m = box_mesh([0.0, 0.0, 0.0], [5.0, 0.2, 3.0]);
+        let first = wall_geometry(&m).axis.unwrap();
+        for _ in 0..64 {
+            assert_eq!(wall_geometry(&m).axis.unwrap(), first);
         }
     }
 

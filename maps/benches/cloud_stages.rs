@@ -11,6 +11,7 @@
 //! `kdtree_build`, the k-d tree the table falls back to). `shared_table_sor_normals_rg` is the
 //! pipelines' way: one k=16 table for SOR, normals and region growing together.
 
+use bimscan_core::resources::{peak_rss_mb, process_cpu_s, reset_peak_rss};
 use bimscan_maps::cloud::filters::{statistical_outliers_from_table, StatisticalParams};
 use bimscan_maps::cloud::io::pcd::{write_pcd, PcdEncoding};
 use bimscan_maps::cloud::io::ply::{read_ply, write_ply, PlyWriteOptions};
@@ -82,47 +83,15 @@ fn scene(n: usize, seed: u64) -> PointCloud {
     PointCloud::from_points(points)
 }
 
-fn peak_rss_mb() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
-/// Resets the peak-RSS counter so each stage reports its own peak (Linux clear_refs 5).
-fn reset_peak() {
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
-}
-
-/// Process CPU time (user + system, all threads) from /proc/self/stat, seconds.
-fn cpu_s() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let fields: Vec<&str> = stat
-        .rsplit(')')
-        .next()
-        .unwrap_or("")
-        .split_whitespace()
-        .collect();
-    let tick = |i: usize| {
-        fields
-            .get(i)
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(0.0)
-    };
-    (tick(11) + tick(12)) / 100.0
-}
-
 fn stage<T>(n: usize, name: &str, f: impl FnOnce() -> T, out: impl Fn(&T) -> String) -> T {
-    reset_peak();
+    reset_peak_rss();
     let t = Instant::now();
-    let c = cpu_s();
+    let c = process_cpu_s();
     let v = f();
     let s = t.elapsed().as_secs_f64();
     println!(
         "{{\"n\": {n}, \"stage\": \"{name}\", \"seconds\": {s:.3}, \"cpu_s\": {:.2}, \"peak_rss_mb\": {:.0}, \"out\": \"{}\"}}",
-        cpu_s() - c,
+        process_cpu_s() - c,
         peak_rss_mb(),
         out(&v)
     );

@@ -98,8 +98,73 @@ fn bool_or_int<'de, D: serde::Deserializer<'de>>(d: D) -> Result<bool, D::Error>
     })
 }
 
+/// Default of [`MapLimits::max_cells`]: 2^28 cells (16384 x 16384, 820 m square at 5 cm).
+pub const DEFAULT_MAX_CELLS: usize = 1 << 28;
+
+/// What [`read_map_with_limits`] accepts from an untrusted map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MapLimits {
+    /// Most cells (image width x height) a map may have.
+    pub max_cells: usize,
+}
+
+impl Default for MapLimits {
+    fn default() -> Self {
+        Self {
+            max_cells: DEFAULT_MAX_CELLS,
+        }
+    }
+}
+
 /// Reads a Nav2 map (YAML and its PGM/PNG image).
 pub fn read_map(yaml_path: &Path) -> Result<OccupancyGrid, MapIoError> {
+    read_map_with_limits(yaml_path, &MapLimits::default())
+}
+
+/// Checks the numbers of a parsed map YAML: each error names the field.
+fn check_yaml(meta: &MapYaml) -> Result<(), String> {
+    if meta.origin.len() != 3 {
+        return Err(format!(
+            "origin must have 3 elements [x, y, yaw], got {}",
+            meta.origin.len()
+        ));
+    }
+    if !(meta.resolution.is_finite() && meta.resolution > 0.0) {
+        return Err(format!(
+            "resolution must be a positive number, got {}",
+            meta.resolution
+        ));
+    }
+    for (name, v) in ["origin x", "origin y", "origin yaw"]
+        .iter()
+        .zip(&meta.origin)
+    {
+        if !v.is_finite() {
+            return Err(format!("{name} must be a finite number, got {v}"));
+        }
+    }
+    for (name, v) in [
+        ("occupied_thresh", meta.occupied_thresh),
+        ("free_thresh", meta.free_thresh),
+    ] {
+        if !(0.0..=1.0).contains(&v) {
+            return Err(format!("{name} must be a number in 0..1, got {v}"));
+        }
+    }
+    if meta.origin[2].abs() > 1e-9 {
+        return Err(format!(
+            "origin yaw {} is not supported: bimscan grids are axis aligned (yaw 0)",
+            meta.origin[2]
+        ));
+    }
+    Ok(())
+}
+
+/// [`read_map`] with explicit limits.
+pub fn read_map_with_limits(
+    yaml_path: &Path,
+    limits: &MapLimits,
+) -> Result<OccupancyGrid, MapIoError> {
     let text = std::fs::read_to_string(yaml_path).map_err(|source| MapIoError::Io {
         path: yaml_path.into(),
         source,
@@ -109,24 +174,7 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyGrid, MapIoError> {
         reason,
     };
     let meta: MapYaml = serde_yaml::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    if meta.origin.len() != 3 {
-        return Err(bad(format!(
-            "origin must have 3 elements [x, y, yaw], got {}",
-            meta.origin.len()
-        )));
-    }
-    if !(meta.resolution.is_finite() && meta.resolution > 0.0) {
-        return Err(bad(format!(
-            "resolution must be a positive number, got {}",
-            meta.resolution
-        )));
-    }
-    if meta.origin[2].abs() > 1e-9 {
-        return Err(bad(format!(
-            "origin yaw {} is not supported: bimscan grids are axis aligned (yaw 0)",
-            meta.origin[2]
-        )));
-    }
+    check_yaml(&meta).map_err(bad)?;
     let image_path = {
         let p = Path::new(&meta.image);
         if p.is_absolute() {
@@ -135,7 +183,7 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyGrid, MapIoError> {
             yaml_path.parent().unwrap_or(Path::new(".")).join(p)
         }
     };
-    let img = image_decode(&image_path)?;
+    let img = image_decode(&image_path, limits)?;
     let geometry = GridGeometry {
         width: img.width,
         height: img.height,
@@ -227,7 +275,7 @@ impl GreyImage {
     }
 }
 
-fn image_decode(path: &Path) -> Result<GreyImage, MapIoError> {
+fn image_decode(path: &Path, limits: &MapLimits) -> Result<GreyImage, MapIoError> {
     let bytes = std::fs::read(path).map_err(|source| MapIoError::Io {
         path: path.into(),
         source,
@@ -237,8 +285,13 @@ fn image_decode(path: &Path) -> Result<GreyImage, MapIoError> {
         reason,
     };
     if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
-        return parse_pgm(&bytes).map_err(bad);
+        return parse_pgm(&bytes, limits).map_err(bad);
     }
+    let reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
+        .map_err(|e| bad(e.to_string()))?;
+    let (w, h) = reader.into_dimensions().map_err(|e| bad(e.to_string()))?;
+    check_cells(w as usize, h as usize, limits).map_err(bad)?;
     let img = image::load_from_memory(&bytes).map_err(|e| bad(e.to_string()))?;
     let has_alpha = img.color().has_alpha();
     let la = img.to_luma_alpha8();
@@ -254,8 +307,21 @@ fn image_decode(path: &Path) -> Result<GreyImage, MapIoError> {
     })
 }
 
+/// `width x height` cells within the limit, or why not.
+fn check_cells(width: usize, height: usize, limits: &MapLimits) -> Result<usize, String> {
+    width
+        .checked_mul(height)
+        .filter(|&n| n <= limits.max_cells)
+        .ok_or_else(|| {
+            format!(
+                "image of {width}x{height} pixels exceeds the limit of {} cells (MapLimits::max_cells)",
+                limits.max_cells
+            )
+        })
+}
+
 /// Parses binary (P5) or ASCII (P2) PGM with maxval ≤ 255; values are rescaled to 0..255.
-fn parse_pgm(bytes: &[u8]) -> Result<GreyImage, String> {
+fn parse_pgm(bytes: &[u8], limits: &MapLimits) -> Result<GreyImage, String> {
     let binary = bytes.starts_with(b"P5");
     let mut pos = 2;
     let mut header = [0usize; 3];
@@ -282,29 +348,35 @@ fn parse_pgm(bytes: &[u8]) -> Result<GreyImage, String> {
             .ok_or_else(|| "PGM header is truncated or not numeric".to_string())?;
     }
     let [width, height, maxval] = header;
-    if width == 0 || height == 0 || !(1..=255).contains(&maxval) {
-        return Err(format!("unsupported PGM {width}x{height} maxval {maxval}"));
+    if width == 0 || height == 0 {
+        return Err(format!("PGM width {width} x height {height}: empty image"));
     }
-    let n = width.checked_mul(height).ok_or("PGM size overflows")?;
+    if !(1..=255).contains(&maxval) {
+        return Err(format!("PGM maxval {maxval} is not in 1..=255"));
+    }
+    let n = check_cells(width, height, limits)?;
     let scale = |v: usize| ((v * 255 + maxval / 2) / maxval).min(255) as u8;
     let grey = if binary {
         pos += 1; // the single whitespace after maxval
-        let data = bytes.get(pos..pos + n).ok_or_else(|| {
+        let data = bytes.get(pos..pos.saturating_add(n)).ok_or_else(|| {
             format!(
                 "PGM data is short: {} bytes for {width}x{height}",
                 bytes.len().saturating_sub(pos)
             )
         })?;
+        if let Some(v) = data.iter().find(|&&v| v as usize > maxval) {
+            return Err(format!("PGM value {v} is above maxval {maxval}"));
+        }
         data.iter().map(|&v| scale(v as usize)).collect()
     } else {
         let text = std::str::from_utf8(&bytes[pos..]).map_err(|_| "PGM text is not ASCII")?;
         let vals: Vec<u8> = text
             .split_ascii_whitespace()
             .take(n)
-            .map(|t| {
-                t.parse::<usize>()
-                    .map(scale)
-                    .map_err(|_| format!("bad PGM value {t:?}"))
+            .map(|t| match t.parse::<usize>() {
+                Ok(v) if v <= maxval => Ok(scale(v)),
+                Ok(v) => Err(format!("PGM value {v} is above maxval {maxval}")),
+                Err(_) => Err(format!("bad PGM value {t:?}")),
             })
             .collect::<Result<_, _>>()?;
         if vals.len() != n {
@@ -318,6 +390,47 @@ fn parse_pgm(bytes: &[u8]) -> Result<GreyImage, String> {
         grey,
         alpha: None,
     })
+}
+
+/// Limits the fuzz entry point uses.
+#[doc(hidden)]
+pub const FUZZ_LIMITS: MapLimits = MapLimits { max_cells: 1 << 22 };
+
+/// A Nav2 map from untrusted bytes, for the fuzz target and the regression tests: the input
+/// is the YAML text, a NUL byte, then the image file (PGM or PNG; `image:` is replaced by the
+/// image's temporary name). Must never panic.
+#[doc(hidden)]
+pub fn fuzz_map(bytes: &[u8]) {
+    let (yaml, image) = match bytes.iter().position(|&b| b == 0) {
+        Some(i) => (&bytes[..i], &bytes[i + 1..]),
+        None => (bytes, &[][..]),
+    };
+    let dir = std::env::temp_dir().join(format!(
+        "bimscan-nav2-fuzz-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    if std::fs::create_dir_all(&dir).is_err() {
+        return;
+    }
+    let yaml = String::from_utf8_lossy(yaml);
+    let yaml: String = yaml
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with("image:") {
+                "image: map.pgm\n".to_string()
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let yaml_path = dir.join("map.yaml");
+    if std::fs::write(&yaml_path, yaml).is_ok()
+        && std::fs::write(dir.join("map.pgm"), image).is_ok()
+    {
+        let _ = read_map_with_limits(&yaml_path, &FUZZ_LIMITS);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[cfg(test)]
@@ -347,7 +460,83 @@ mod tests {
 
     #[test]
     fn short_pgm_is_a_clear_error() {
-        let err = parse_pgm(b"P5\n4 4\n255\n\x00\x00").unwrap_err();
+        let err = parse_pgm(b"P5\n4 4\n255\n\x00\x00", &MapLimits::default()).unwrap_err();
         assert!(err.contains("short"), "{err}");
+    }
+
+    fn read_yaml(yaml: &str, pgm: &[u8]) -> Result<OccupancyGrid, MapIoError> {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("m.pgm"), pgm).unwrap();
+        let path = dir.path().join("hostile.yaml");
+        std::fs::write(&path, yaml).unwrap();
+        read_map(&path)
+    }
+
+    #[test]
+    fn non_finite_origin_resolution_or_thresholds_are_refused_naming_the_field() {
+        let pgm = b"P5\n2 2\n255\n\x00\x00\xfe\xfe";
+        let ok = "image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n";
+        assert!(read_yaml(ok, pgm).is_ok());
+        for (yaml, field) in [
+            (
+                "image: m.pgm\nresolution: .nan\norigin: [0.0, 0.0, 0.0]\n",
+                "resolution",
+            ),
+            (
+                "image: m.pgm\nresolution: .inf\norigin: [0.0, 0.0, 0.0]\n",
+                "resolution",
+            ),
+            (
+                "image: m.pgm\nresolution: 0.05\norigin: [.nan, 0.0, 0.0]\n",
+                "origin x",
+            ),
+            (
+                "image: m.pgm\nresolution: 0.05\norigin: [0.0, -.inf, 0.0]\n",
+                "origin y",
+            ),
+            (
+                "image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, .nan]\n",
+                "origin yaw",
+            ),
+            (
+                "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\noccupied_thresh: .nan\n",
+                "occupied_thresh",
+            ),
+            (
+                "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 7\n",
+                "free_thresh",
+            ),
+        ] {
+            let err = read_yaml(yaml, pgm).unwrap_err().to_string();
+            assert!(
+                err.contains(field) && err.contains("hostile.yaml"),
+                "{field}: {err}"
+            );
+        }
+    }
+
+    #[test]
+    fn pgm_header_arithmetic_is_checked() {
+        let limits = MapLimits::default();
+        for (pgm, want) in [
+            (
+                &b"P5\n4294967296 4294967296\n255\n"[..],
+                "exceeds the limit",
+            ),
+            (b"P5\n18446744073709551615 2\n255\n", "exceeds the limit"),
+            (b"P5\n100000 100000\n255\n", "exceeds the limit"),
+            (b"P5\n0 5\n255\n", "empty image"),
+            (b"P5\n2 1\n0\n\x00\x00", "maxval 0"),
+            (b"P5\n2 1\n65535\n\x00\x00", "maxval 65535"),
+            (b"P5\n2 1\n100\n\x00\xff", "above maxval"),
+            // v * 255 used to overflow for a huge ascii value.
+            (b"P2\n2 1\n255\n1 99999999999999999\n", "above maxval"),
+        ] {
+            let err = parse_pgm(pgm, &limits).unwrap_err();
+            assert!(err.contains(want), "{want}: {err}");
+        }
+        let small = MapLimits { max_cells: 3 };
+        let err = parse_pgm(b"P5\n2 2\n255\n\x00\x00\x00\x00", &small).unwrap_err();
+        assert!(err.contains("max_cells"), "{err}");
     }
 }

@@ -361,7 +361,7 @@ impl BagReader {
                 compression: f.compression.clone(),
                 chunk_count: f.summary.as_ref().map_or(0, |s| s.chunk_indexes.len()),
                 indexed: f.summary.is_some(),
-                message_count: f.counts.values().sum(),
+                message_count: saturating_total(f.counts.values().copied()),
                 time_range: f.time_range,
             })
             .collect()
@@ -402,7 +402,7 @@ impl BagReader {
                 let n = f.counts.get(id).copied().unwrap_or(0);
                 by_name
                     .entry(t.name.clone())
-                    .and_modify(|e| e.message_count += n)
+                    .and_modify(|e| e.message_count = e.message_count.saturating_add(n))
                     .or_insert_with(|| TopicInfo {
                         message_count: n,
                         ..(**t).clone()
@@ -414,7 +414,7 @@ impl BagReader {
 
     /// Total messages.
     pub fn message_count(&self) -> u64 {
-        self.topics().iter().map(|t| t.message_count).sum()
+        saturating_total(self.topics().iter().map(|t| t.message_count))
     }
 
     /// First and last log time over all files, ns.
@@ -521,7 +521,7 @@ impl BagReader {
                     }
                 }
             }
-            let expected: u64 = f.counts.values().sum();
+            let expected = saturating_total(f.counts.values().copied());
             if n != expected
                 && !problems
                     .iter()
@@ -565,6 +565,12 @@ fn check_decode(ch: &mcap::Channel, data: &[u8], fails: &mut BTreeMap<String, (u
         let entry = fails.entry(ch.topic.clone()).or_insert((0, e.to_string()));
         entry.0 += 1;
     }
+}
+
+/// Sum of counts that come from the file (a Statistics record can claim anything): saturates
+/// instead of overflowing.
+fn saturating_total(counts: impl Iterator<Item = u64>) -> u64 {
+    counts.fold(0, u64::saturating_add)
 }
 
 fn describe(e: &mcap::McapError) -> String {
@@ -644,6 +650,12 @@ impl McapFile {
             });
         }
         f.scan_top_level();
+        if let Some(detail) = footer_offsets_problem(&f.map) {
+            f.problems.push(Problem::Corrupt {
+                file: f.path.clone(),
+                detail,
+            });
+        }
         if let Some(detail) = summary_crc_problem(&f.map) {
             f.problems.push(Problem::Corrupt {
                 file: f.path.clone(),
@@ -853,6 +865,28 @@ fn footer_fields(map: &[u8]) -> Option<(usize, u64, u32)> {
     Some((at, summary_start, crc))
 }
 
+/// Checks the footer's offsets: `summary_start` and `summary_offset_start` must be zero
+/// (absent) or point inside the file, after the magic and before the footer, in that order.
+fn footer_offsets_problem(map: &[u8]) -> Option<String> {
+    let (at, summary_start, _) = footer_fields(map)?;
+    let summary_offset_start = u64::from_le_bytes(map.get(at + 17..at + 25)?.try_into().ok()?);
+    let (at64, len) = (at as u64, map.len());
+    let check = |name: &str, v: u64, min: u64| {
+        (v != 0 && (v < min || v > at64)).then(|| {
+            format!(
+                "footer {name} {v} is outside the file's records ({min}..={at64}; the footer is at {at64} of {len} bytes)"
+            )
+        })
+    };
+    check("summary_start", summary_start, MAGIC.len() as u64).or_else(|| {
+        check(
+            "summary_offset_start",
+            summary_offset_start,
+            summary_start.max(MAGIC.len() as u64),
+        )
+    })
+}
+
 /// Checks the footer's summary CRC (the mcap crate does not): it covers the summary and
 /// summary-offset sections and the footer up to the CRC field.
 fn summary_crc_problem(map: &[u8]) -> Option<String> {
@@ -878,7 +912,7 @@ fn data_crc_problem(map: &[u8]) -> Option<String> {
     if map.get(de) != Some(&0x0F) {
         return None;
     }
-    let saved = u32::from_le_bytes(map[de + 9..de + 13].try_into().ok()?);
+    let saved = u32::from_le_bytes(map.get(de + 9..de + 13)?.try_into().ok()?);
     if saved == 0 {
         return None;
     }

@@ -4,44 +4,16 @@
 
 mod common;
 
-use bimscan_bag::{fuzz_one, BagWriter, Compression, WriterOptions};
-use bimscan_msgs::sample::{sample_json, SampleRng};
+use bimscan_bag::{fuzz_one, Compression};
+use bimscan_msgs::sample::SampleRng;
 
 fn good_bag(dir: &std::path::Path, compression: Compression) -> Vec<u8> {
-    let path = dir.join(format!("good_{compression}.mcap"));
-    let mut w = BagWriter::create(
-        &path,
-        WriterOptions {
-            compression,
-            chunk_size: 2048,
-            ..WriterOptions::default()
-        },
-    )
-    .unwrap();
-    let mut rng = SampleRng::new(5);
-    for (i, t) in [
+    let types = [
         "sensor_msgs/msg/LaserScan",
         "tf2_msgs/msg/TFMessage",
         "std_msgs/msg/String",
-    ]
-    .iter()
-    .enumerate()
-    {
-        w.add_topic(&format!("/t{i}"), t, "").unwrap();
-    }
-    for k in 0..60u64 {
-        let i = (k % 3) as usize;
-        let t = [
-            "sensor_msgs/msg/LaserScan",
-            "tf2_msgs/msg/TFMessage",
-            "std_msgs/msg/String",
-        ][i];
-        let cdr = bimscan_msgs::json_to_cdr(t, &sample_json(t, &mut rng, 4).unwrap()).unwrap();
-        w.write(&format!("/t{i}"), k * 1000, k * 1000, &cdr)
-            .unwrap();
-    }
-    w.finish().unwrap();
-    std::fs::read(&path).unwrap()
+    ];
+    common::sample_bag(dir, compression, 2048, &types, 60, 4)
 }
 
 #[test]

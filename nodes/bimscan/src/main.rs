@@ -30,7 +30,7 @@ enum Command {
     /// Merge the station clouds of a scan store into one site cloud.
     Merge(cmd::merge::Args),
     /// Drive a scenario's route with the simulated Ridgeback and record /scan, /tf, /odom.
-    Drive(bimscan_sim_base::drive_cli::DriveArgs),
+    Drive(bimscan_sim::base::drive_cli::DriveArgs),
     /// Obstacle map update from a recorded 2D lidar drive.
     Obstacles(cmd::obstacles::Args),
     /// rosbag2-compatible MCAP tools: info, convert, record, play.
@@ -54,7 +54,7 @@ fn main() -> std::process::ExitCode {
         Command::Walls(a) => cmd::walls::run(a),
         Command::Scan(a) => cmd::scan::run(a),
         Command::Merge(a) => cmd::merge::run(a),
-        Command::Drive(a) => bimscan_sim_base::drive_cli::run(a),
+        Command::Drive(a) => bimscan_sim::base::drive_cli::run(a),
         Command::Obstacles(a) => cmd::obstacles::run(a),
         Command::Bag(a) => cmd::bag::run(a),
         Command::Call(a) => cmd::call::run(a),

@@ -99,6 +99,11 @@ fn convert_filters_recompresses_and_reads_back() {
         concat!(env!("CARGO_MANIFEST_DIR"), "/../../.venv/bin/python").to_string()
     });
     if !Path::new(&python).exists() {
+        // tests/run_all.sh names the interpreter: there a missing peer is a failure, not a skip.
+        assert!(
+            std::env::var_os("BIMSCAN_PYTHON").is_none(),
+            "BIMSCAN_PYTHON={python} does not exist: the mcap-library cross-check cannot run"
+        );
         eprintln!("SKIPPED the mcap-library cross-check: no python at {python} (tests/run_all.sh installs it)");
         return;
     }

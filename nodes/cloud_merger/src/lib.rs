@@ -8,8 +8,7 @@
 
 pub mod icp;
 pub mod merge;
+pub mod ros;
 pub mod store;
 
-pub use merge::{
-    merge_stations, MergeError, MergeParams, MergeResult, StationAlignment, StationCloud,
-};
+pub use merge::{merge_stations, MergeError, MergeParams, MergeResult, StationCloud};

@@ -16,12 +16,10 @@ use std::time::Duration;
 
 use anyhow::Context;
 
+use bimscan_cloud_merger::ros::site_cloud;
 use bimscan_cloud_merger::store::merge_store;
 use bimscan_cloud_merger::MergeParams;
 use bimscan_msgs::bimscan_msgs::CloudRef;
-use bimscan_msgs::builtin_interfaces::Time;
-use bimscan_msgs::geometry_msgs::Point;
-use bimscan_msgs::std_msgs::Header;
 use bimscan_msgs::std_srvs::{TriggerRequest, TriggerResponse};
 use bimscan_runtime::{Node, Qos};
 
@@ -54,34 +52,7 @@ fn main() -> anyhow::Result<()> {
             match merge_store(&store_dir, &params, &output_dir) {
                 Ok(m) => {
                     let c = &m.result.cloud;
-                    let (lo, hi) = c
-                        .bounds()
-                        .map(|b| (b.min, b.max))
-                        .unwrap_or((Default::default(), Default::default()));
-                    let p = |v: nalgebra::Point3<f32>| Point {
-                        x: f64::from(v.x),
-                        y: f64::from(v.y),
-                        z: f64::from(v.z),
-                    };
-                    let now = std::time::SystemTime::now()
-                        .duration_since(std::time::UNIX_EPOCH)
-                        .unwrap_or_default();
-                    let site = CloudRef {
-                        header: Header {
-                            stamp: Time {
-                                sec: now.as_secs() as i32,
-                                nanosec: now.subsec_nanos(),
-                            },
-                            frame_id: frame.clone(),
-                        },
-                        uri: format!("file://{}", absolute(&m.ply).display()),
-                        format: "ply".into(),
-                        frame_id: frame.clone(),
-                        point_count: c.len() as u64,
-                        bounds_min: p(lo),
-                        bounds_max: p(hi),
-                        ..Default::default()
-                    };
+                    let site = site_cloud(c, &m.ply, &frame, std::time::SystemTime::now());
                     if let Err(e) = site_pub.publish(site) {
                         tracing::error!("publishing /site_cloud: {e}");
                     }
@@ -122,11 +93,4 @@ fn main() -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-/// `path` made absolute against the working directory, for the CloudRef uri.
-fn absolute(path: &std::path::Path) -> PathBuf {
-    std::env::current_dir()
-        .map(|d| d.join(path))
-        .unwrap_or_else(|_| path.to_path_buf())
 }

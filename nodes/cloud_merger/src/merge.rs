@@ -7,6 +7,7 @@
 //! with normals; the full clouds are then transformed and concatenated, optionally thinned
 //! to one point per voxel where stations overlap.
 
+use bimscan_formats::merge_report::StationAlignment;
 use bimscan_maps::cloud::normals::{estimate_normals, NormalParams};
 use bimscan_maps::cloud::voxel::{voxel_downsample, VoxelParams};
 use bimscan_maps::cloud::{KnnIndex, PointCloud};
@@ -154,27 +155,6 @@ impl MergeParams {
         }
         Ok(())
     }
-}
-
-/// How one station was placed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StationAlignment {
-    /// Station id.
-    pub id: String,
-    /// Final pose: x, y, z, qx, qy, qz, qw.
-    pub pose: [f64; 7],
-    /// Translation of the correction from the prior (metres).
-    pub correction_m: f64,
-    /// Rotation of the correction from the prior (degrees).
-    pub correction_deg: f64,
-    /// Share of registration points with a correspondence.
-    pub overlap: f64,
-    /// RMS point-to-plane distance after alignment (millimetres).
-    pub rms_mm: f64,
-    /// True when the correction was applied, false when the prior was kept.
-    pub accepted: bool,
-    /// Why the prior was kept, when it was.
-    pub note: Option<String>,
 }
 
 /// The merged site cloud and how each station was placed.
@@ -389,18 +369,9 @@ pub fn merge_stations(
         .zip(outcome)
         .map(|((s, (pose, prior)), (r, accepted, note))| {
             let delta = pose * prior.inverse();
-            let q = pose.rotation.quaternion();
             StationAlignment {
                 id: s.id.clone(),
-                pose: [
-                    pose.translation.x,
-                    pose.translation.y,
-                    pose.translation.z,
-                    q.i,
-                    q.j,
-                    q.k,
-                    q.w,
-                ],
+                pose: *pose,
                 correction_m: delta.translation.vector.norm(),
                 correction_deg: delta.rotation.angle().to_degrees(),
                 overlap: r.overlap,

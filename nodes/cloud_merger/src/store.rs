@@ -4,9 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use bimscan_formats::merge_report::MergeReport;
+use bimscan_formats::scan_store::ScanStore;
 use bimscan_maps::cloud::io::ply::{write_ply, PlyWriteOptions};
 use bimscan_maps::cloud::io::read_cloud;
-use bimscan_scan_station::ScanStore;
 
 use crate::{merge_stations, MergeParams, MergeResult, StationCloud};
 
@@ -53,7 +54,7 @@ pub fn merge_store(
         stations.push(StationCloud {
             id: r.station_id.clone(),
             cloud,
-            prior: r.isometry(),
+            prior: r.pose,
         });
     }
     let result = merge_stations(&stations, params)?;
@@ -62,16 +63,15 @@ pub fn merge_store(
     write_ply(&ply, &result.cloud, &PlyWriteOptions::default())
         .with_context(|| format!("writing {}", ply.display()))?;
     let seconds = started.elapsed().as_secs_f64();
-    let json = serde_json::json!({
-        "frame": "map",
-        "cloud": ply.to_string_lossy(),
-        "points": result.cloud.len(),
-        "seconds": seconds,
-        "stations": result.stations,
-    });
     let report = output.join("merge.json");
-    std::fs::write(&report, serde_json::to_string_pretty(&json)?)
-        .with_context(|| format!("writing {}", report.display()))?;
+    MergeReport {
+        frame: "map".into(),
+        cloud: ply.to_string_lossy().into_owned(),
+        points: result.cloud.len(),
+        seconds,
+        stations: result.stations.clone(),
+    }
+    .write(&report)?;
     Ok(StoreMerge {
         ply,
         report,

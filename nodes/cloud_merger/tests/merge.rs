@@ -2,10 +2,45 @@
 //! poses are off by a few centimetres and a degree, as a robot's localization would be.
 
 use bimscan_cloud_merger::{merge_stations, MergeParams, StationCloud};
-use bimscan_scan_station::{
-    scanner_pose, simulate_scan, NoiseModel, ScanProgress, ScanSettings, Scene,
-};
+use bimscan_formats::scan_store::ScanSettings;
+use bimscan_maps::cloud::PointCloud;
+use bimscan_sim::scanner::{Frame, MeshShape, NoiseModel, Pattern, Scanner, Scene, GOLDEN_STRIDE};
 use nalgebra::{Isometry3, Point3, Vector3};
+
+/// The scanner 1.3 m above a floor pose, as the S70 stands on the Ridgeback.
+fn scanner_pose(x: f64, y: f64, yaw: f64, height: f64) -> Isometry3<f64> {
+    Isometry3::new(Vector3::new(x, y, height), Vector3::z() * yaw)
+}
+
+/// One station cloud in the scanner frame, on the S70's angular grid for `settings` (the
+/// pattern the scan_station node's simulated S70 scans with).
+fn station_scan(
+    scene: &Scene,
+    pose: &Isometry3<f64>,
+    settings: &ScanSettings,
+    seed: u64,
+) -> PointCloud {
+    let scanner = Scanner {
+        pattern: Pattern::Grid {
+            columns: settings.columns(),
+            rows: settings.rows(),
+            step: settings.angular_step_deg().to_radians(),
+            elevation_min: settings.elevation_min_deg.to_radians(),
+        },
+        noise: NoiseModel::default(),
+        range_min: settings.range_min_m,
+        range_max: settings.range_max_m,
+        frame: Frame::Scanner,
+        intensity: true,
+        line_stride: GOLDEN_STRIDE,
+    };
+    let scan = scanner.scan(scene, &[*pose], seed, None).unwrap();
+    PointCloud {
+        points: scan.points,
+        intensity: scan.intensity,
+        rgb: None,
+    }
+}
 
 /// Floor, ceiling and walls of an L-shaped room with a pillar, as triangles.
 fn l_room() -> Vec<[Point3<f64>; 3]> {
@@ -79,7 +114,7 @@ fn l_room() -> Vec<[Point3<f64>; 3]> {
 
 #[test]
 fn perturbed_station_poses_are_corrected() {
-    let scene = Scene::from_triangles(&l_room()).unwrap();
+    let scene = Scene::with(MeshShape::from_triangles(&l_room()).unwrap(), 0);
     let settings = ScanSettings {
         resolution: 32,
         ..Default::default()
@@ -106,15 +141,7 @@ fn perturbed_station_poses_are_corrected() {
         .enumerate()
         .map(|(i, (truth, err))| StationCloud {
             id: format!("s{i}"),
-            cloud: simulate_scan(
-                &scene,
-                truth,
-                &settings,
-                NoiseModel::default(),
-                i as u64,
-                &ScanProgress::default(),
-            )
-            .unwrap(),
+            cloud: station_scan(&scene, truth, &settings, i as u64),
             prior: err * truth,
         })
         .collect();
@@ -124,12 +151,7 @@ fn perturbed_station_poses_are_corrected() {
         stations.iter().map(|s| s.cloud.len()).sum::<usize>()
     );
     for (alignment, truth) in result.stations.iter().zip(&truths) {
-        let [x, y, z, qx, qy, qz, qw] = alignment.pose;
-        let pose = Isometry3::from_parts(
-            nalgebra::Translation3::new(x, y, z),
-            nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz)),
-        );
-        let residual = pose.inverse() * truth;
+        let residual = alignment.pose.inverse() * truth;
         assert!(alignment.accepted, "{alignment:?}");
         assert!(
             residual.translation.vector.norm() < 0.005,

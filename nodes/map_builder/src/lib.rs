@@ -376,6 +376,41 @@ pub fn open_and_build(
     Ok((model, maps, warnings, summary))
 }
 
+/// The storey mapped when none is named: the lowest one with walls (else the first).
+pub fn default_storey(maps: &[StoreyMap]) -> Option<usize> {
+    maps.iter()
+        .position(|m| !m.bim.walls.is_empty())
+        .or((!maps.is_empty()).then_some(0))
+}
+
+/// Reads `path` and maps one storey: `storey` names it (name or index in elevation order),
+/// "" picks the [`default_storey`]. Returns the map and the reader's warnings.
+pub fn map_one_storey(
+    path: &Path,
+    storey: &str,
+    params: &MapParams,
+) -> anyhow::Result<(StoreyMap, Vec<bimscan_bim::Warning>)> {
+    use anyhow::Context;
+    let (model, warnings) =
+        Model::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let selection = if storey.is_empty() {
+        StoreySelection::All
+    } else {
+        StoreySelection::One(storey.to_string())
+    };
+    let mut maps = build_maps(&model, &selection, params)?;
+    let pick = if storey.is_empty() {
+        default_storey(&maps)
+    } else {
+        Some(0)
+    };
+    match pick {
+        Some(i) => Ok((maps.swap_remove(i), warnings)),
+        None => anyhow::bail!("{}: the model has no storey", path.display()),
+    }
+}
+
+pub mod params;
 pub mod ros;
 
 /// Converts a grid to the row-major i8 cells of nav_msgs/OccupancyGrid (same layout).

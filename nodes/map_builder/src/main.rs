@@ -13,16 +13,16 @@
 //! `band_max` (1.8 m), `doors` ("open" | "closed"), `frame_id` ("map"),
 //! `get_map_service` ("/map_server/map").
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
-use anyhow::{bail, Context};
-
-use bimscan_bim::Model;
-use bimscan_map_builder::ros::{doors_msg, grid_msg, wall_markers, walls_msg};
-use bimscan_map_builder::{build_maps, DoorMode, MapParams, StoreyMap, StoreySelection};
+use bimscan_map_builder::params::NodeParams;
+use bimscan_map_builder::ros::{
+    build_map_failure, build_map_response, doors_msg, grid_msg, requested_build, wall_markers,
+    walls_msg,
+};
+use bimscan_map_builder::{map_one_storey, MapParams, StoreyMap};
 use bimscan_msgs::bimscan_msgs::{BimDoorArray, BimWallArray, BuildMapRequest, BuildMapResponse};
-use bimscan_msgs::builtin_interfaces::Time;
 use bimscan_msgs::nav_msgs::{GetMapRequest, GetMapResponse, OccupancyGrid as GridMsg};
 use bimscan_msgs::std_msgs::Header;
 use bimscan_msgs::visualization_msgs::MarkerArray;
@@ -51,45 +51,8 @@ struct Outputs {
     markers: Publisher<MarkerArray>,
 }
 
-/// The storey to map when none is named: the lowest one with walls.
-fn default_storey(maps: &[StoreyMap]) -> Option<usize> {
-    maps.iter()
-        .position(|m| !m.bim.walls.is_empty())
-        .or((!maps.is_empty()).then_some(0))
-}
-
-/// Reads `path` and maps `storey` ("" = default) with `params`.
-fn build(path: &Path, storey: &str, params: &MapParams) -> anyhow::Result<StoreyMap> {
-    let (model, warnings) =
-        Model::open(path).with_context(|| format!("reading {}", path.display()))?;
-    for w in &warnings {
-        tracing::warn!("{}: {w}", path.display());
-    }
-    let selection = if storey.is_empty() {
-        StoreySelection::All
-    } else {
-        StoreySelection::One(storey.to_string())
-    };
-    let mut maps = build_maps(&model, &selection, params)?;
-    let pick = if storey.is_empty() {
-        default_storey(&maps)
-    } else {
-        Some(0)
-    };
-    match pick {
-        Some(i) => Ok(maps.swap_remove(i)),
-        None => bail!("{}: the model has no storey", path.display()),
-    }
-}
-
 fn publish(out: &Outputs, cur: &Current, frame: &str, stamp: (i32, u32)) {
-    let header = Header {
-        stamp: Time {
-            sec: stamp.0,
-            nanosec: stamp.1,
-        },
-        frame_id: frame.to_string(),
-    };
+    let header = Header::stamped(frame, stamp);
     for e in [
         out.map.publish(cur.grid.clone()).err(),
         out.walls
@@ -117,15 +80,11 @@ fn make_current(
     stamp: (i32, u32),
 ) -> anyhow::Result<Current> {
     let t = std::time::Instant::now();
-    let map = build(&model_path, &storey, &params)?;
-    let header = Header {
-        stamp: Time {
-            sec: stamp.0,
-            nanosec: stamp.1,
-        },
-        frame_id: frame.to_string(),
-    };
-    let grid = grid_msg(&map, header);
+    let (map, warnings) = map_one_storey(&model_path, &storey, &params)?;
+    for w in &warnings {
+        tracing::warn!("{}: {w}", model_path.display());
+    }
+    let grid = grid_msg(&map, Header::stamped(frame, stamp));
     tracing::info!(
         "mapped {} storey {:?} ({}x{} cells at {} m, {} walls, {} doors) in {:.2} s",
         model_path.display(),
@@ -146,57 +105,15 @@ fn make_current(
     })
 }
 
-/// The parameters of a BuildMap request: empty or zero fields keep the current value.
-fn requested(cur: &Current, req: &BuildMapRequest) -> Result<(PathBuf, String, MapParams), String> {
-    let mut params = cur.params.clone();
-    if req.resolution != 0.0 {
-        params.resolution = req.resolution;
-    }
-    if req.band_min != 0.0 || req.band_max != 0.0 {
-        params.band = [req.band_min, req.band_max];
-    }
-    if !req.doors.is_empty() {
-        params.doors = req.doors.parse::<DoorMode>().map_err(|e| e.to_string())?;
-    }
-    params.validate().map_err(|e| e.to_string())?;
-    let path = if req.model_path.is_empty() {
-        cur.model_path.clone()
-    } else {
-        PathBuf::from(&req.model_path)
-    };
-    let storey = if req.storey.is_empty() && req.model_path.is_empty() {
-        cur.storey.clone()
-    } else {
-        req.storey.clone()
-    };
-    Ok((path, storey, params))
-}
-
 fn main() -> anyhow::Result<()> {
     let node = Node::from_args("map_builder")?;
-    let model: String = node.param("model", String::new())?;
-    let storey: String = node.param("storey", String::new())?;
-    let resolution: f64 = node.param_in_range("resolution", 0.05, 0.001, 10.0)?;
-    let band_min: f64 = node.param_in_range("band_min", 0.2, -10.0, 100.0)?;
-    let band_max: f64 = node.param_in_range("band_max", 1.8, -10.0, 100.0)?;
-    let doors: String = node.param("doors", "open".to_string())?;
-    let frame: String = node.param("frame_id", "map".to_string())?;
-    let get_map_service: String = node.param("get_map_service", "/map_server/map".to_string())?;
-    node.finish_params()?;
-    if model.is_empty() {
-        bail!("parameter `model` (path of the IFC file) is required");
-    }
-    let params = MapParams {
-        resolution,
-        band: [band_min, band_max],
-        doors: doors.parse().context("parameter `doors`")?,
-        ..MapParams::default()
-    };
-    params.validate().context("map parameters")?;
+    let p: NodeParams = node.params()?;
+    let params = p.map_params()?;
+    let (frame, get_map_service) = (p.frame_id, p.get_map_service);
 
     let current = make_current(
-        PathBuf::from(&model),
-        storey,
+        PathBuf::from(&p.model),
+        p.storey,
         params,
         &frame,
         node.now_stamp(),
@@ -237,44 +154,18 @@ fn main() -> anyhow::Result<()> {
             let mut cur = current.lock().unwrap_or_else(|p| p.into_inner());
             let fail = |message: String| {
                 tracing::error!("~/build_map: {message}");
-                BuildMapResponse {
-                    success: false,
-                    message,
-                    ..Default::default()
-                }
+                build_map_failure(message)
             };
-            let (path, storey, params) = match requested(&cur, &req) {
-                Ok(r) => r,
-                Err(e) => return fail(e),
-            };
+            let (path, storey, params) =
+                match requested_build(&cur.model_path, &cur.storey, &cur.params, &req) {
+                    Ok(r) => r,
+                    Err(e) => return fail(e),
+                };
             match make_current(path, storey, params, &frame, wall_stamp()) {
                 Ok(next) => {
                     *cur = next;
                     publish(&out, &cur, &frame, wall_stamp());
-                    let g = &cur.map.raster.grid.geometry;
-                    let fits = fits_reply(&cur.grid);
-                    BuildMapResponse {
-                        success: true,
-                        message: format!(
-                            "{}x{} cells, {} walls, {} doors{}",
-                            g.width,
-                            g.height,
-                            cur.map.bim.walls.len(),
-                            cur.map.bim.doors.len(),
-                            if fits {
-                                ""
-                            } else {
-                                "; the map is on /map only (too large for a service reply)"
-                            }
-                        ),
-                        map: if fits {
-                            cur.grid.clone()
-                        } else {
-                            GridMsg::default()
-                        },
-                        storey: cur.map.bim.storey.name.clone(),
-                        elevation: cur.map.bim.storey.elevation,
-                    }
+                    build_map_response(&cur.map, &cur.grid, fits_reply(&cur.grid))
                 }
                 // The previous map stays published: a bad request does not blank the robot's map.
                 Err(e) => fail(format!("{e:#}")),

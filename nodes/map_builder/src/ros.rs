@@ -6,13 +6,17 @@
 use bimscan_bim::export::BimJson;
 use bimscan_bim::walls::WallFace as BimFace;
 use bimscan_maps::grid::ros::to_msg;
-use bimscan_msgs::bimscan_msgs::{BimDoor, BimDoorArray, BimWall, BimWallArray, WallFace};
+use std::path::{Path, PathBuf};
+
+use bimscan_msgs::bimscan_msgs::{
+    BimDoor, BimDoorArray, BimWall, BimWallArray, BuildMapRequest, BuildMapResponse, WallFace,
+};
 use bimscan_msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3};
 use bimscan_msgs::nav_msgs::OccupancyGrid as GridMsg;
 use bimscan_msgs::std_msgs::{ColorRGBA, Header};
 use bimscan_msgs::visualization_msgs::{Marker, MarkerArray};
 
-use crate::StoreyMap;
+use crate::{DoorMode, MapParams, StoreyMap};
 
 /// `visualization_msgs/Marker` LINE_LIST.
 const LINE_LIST: i32 = 5;
@@ -166,6 +170,76 @@ pub fn wall_markers(bim: &BimJson, header: Header) -> MarkerArray {
     }
 }
 
+/// What a `~/build_map` request asks for, from what is served now (`model`, `storey`,
+/// `params`): empty or zero fields keep the current value; a new model without a storey
+/// maps its default storey.
+pub fn requested_build(
+    model: &Path,
+    storey: &str,
+    params: &MapParams,
+    req: &BuildMapRequest,
+) -> Result<(PathBuf, String, MapParams), String> {
+    let mut params = params.clone();
+    if req.resolution != 0.0 {
+        params.resolution = req.resolution;
+    }
+    if req.band_min != 0.0 || req.band_max != 0.0 {
+        params.band = [req.band_min, req.band_max];
+    }
+    if !req.doors.is_empty() {
+        params.doors = req.doors.parse::<DoorMode>().map_err(|e| e.to_string())?;
+    }
+    params.validate().map_err(|e| e.to_string())?;
+    let path = if req.model_path.is_empty() {
+        model.to_path_buf()
+    } else {
+        PathBuf::from(&req.model_path)
+    };
+    let storey = if req.storey.is_empty() && req.model_path.is_empty() {
+        storey.to_string()
+    } else {
+        req.storey.clone()
+    };
+    Ok((path, storey, params))
+}
+
+/// The `~/build_map` reply for a built storey; `grid` is its message, sent along only when
+/// `fits` (a service reply has a size limit; the map is on `/map` anyway).
+pub fn build_map_response(map: &StoreyMap, grid: &GridMsg, fits: bool) -> BuildMapResponse {
+    let g = &map.raster.grid.geometry;
+    BuildMapResponse {
+        success: true,
+        message: format!(
+            "{}x{} cells, {} walls, {} doors{}",
+            g.width,
+            g.height,
+            map.bim.walls.len(),
+            map.bim.doors.len(),
+            if fits {
+                ""
+            } else {
+                "; the map is on /map only (too large for a service reply)"
+            }
+        ),
+        map: if fits {
+            grid.clone()
+        } else {
+            GridMsg::default()
+        },
+        storey: map.bim.storey.name.clone(),
+        elevation: map.bim.storey.elevation,
+    }
+}
+
+/// The `~/build_map` reply for a refused or failed request.
+pub fn build_map_failure(message: String) -> BuildMapResponse {
+    BuildMapResponse {
+        success: false,
+        message,
+        ..Default::default()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -227,5 +301,45 @@ mod tests {
         let faces: usize = m.bim.walls.iter().map(|w| w.planes.len()).sum();
         assert_eq!(markers.markers[0].action, DELETE_ALL);
         assert_eq!(markers.markers[1].points.len(), 8 * faces);
+
+        let r = build_map_response(m, &grid, true);
+        assert!(
+            r.success && r.map == grid && r.storey == m.bim.storey.name,
+            "{}",
+            r.message
+        );
+        let r = build_map_response(m, &grid, false);
+        assert!(r.success && r.map.data.is_empty() && r.message.contains("/map only"));
+    }
+
+    #[test]
+    fn requests_keep_what_they_leave_empty() {
+        let cur = MapParams::default();
+        let model = Path::new("a.ifc");
+        let req = BuildMapRequest::default();
+        let (path, storey, p) = requested_build(model, "1", &cur, &req).unwrap();
+        assert_eq!((path.as_path(), storey.as_str(), &p), (model, "1", &cur));
+        let req = BuildMapRequest {
+            model_path: "b.ifc".into(),
+            resolution: 0.1,
+            doors: "closed".into(),
+            ..Default::default()
+        };
+        let (path, storey, p) = requested_build(model, "1", &cur, &req).unwrap();
+        assert_eq!((path.to_str(), storey.as_str()), (Some("b.ifc"), ""));
+        assert_eq!((p.resolution, p.doors), (0.1, DoorMode::Closed));
+        let req = BuildMapRequest {
+            doors: "ajar".into(),
+            ..Default::default()
+        };
+        assert!(requested_build(model, "", &cur, &req)
+            .unwrap_err()
+            .contains("ajar"));
+        let req = BuildMapRequest {
+            band_min: 2.0,
+            band_max: 1.0,
+            ..Default::default()
+        };
+        assert!(requested_build(model, "", &cur, &req).is_err());
     }
 }

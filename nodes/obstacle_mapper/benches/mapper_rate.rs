@@ -39,6 +39,7 @@ fn main() {
     let ticks = common::drive(&mut sim, &scn);
     let sim_s = t0.elapsed().as_secs_f64();
     let robot = sim.robot().clone();
+    let laser_frame = sim.laser().frame.clone();
     let mut best: Option<(Vec<f64>, Vec<f64>, f64)> = None;
     let mut accepted = 0usize;
     let mut map_s = f64::INFINITY;
@@ -62,7 +63,7 @@ fn main() {
         for t in &ticks {
             let start = Instant::now();
             let c0 = thread_cpu_s();
-            let out = common::feed(&mut pipe, t, &robot.laser_frame);
+            let out = common::feed(&mut pipe, t, &laser_frame);
             carried_cpu += thread_cpu_s() - c0;
             carried += start.elapsed().as_secs_f64();
             if !out.is_empty() {

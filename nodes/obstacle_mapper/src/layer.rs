@@ -3,6 +3,7 @@
 
 /// Log-odds update constants and obstacle criteria.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct EvidenceParams {
     /// Added to a cell holding a return off the wall band.
     pub hit: f32,

@@ -4,26 +4,25 @@
 //! what is not a wall, and keep only scans taken while the robot was well localized, judged
 //! by the share of returns that fall on the dilated walls ("wall-hit ratio").
 //!
-//! - [`tf`]: a TF tree with interpolated lookups to place each scan at its stamp.
 //! - [`mapper`]: the gate and the log-odds obstacle layer ([`ObstacleMapper`]).
 //! - [`blobs`]: obstacle blobs with footprints.
-//! - [`pipeline`]: scans + TF in arrival order → gate verdicts (node and offline tool).
+//! - [`pipeline`]: scans + TF in arrival order → gate verdicts (node and offline tool); each
+//!   scan is placed at its stamp through the one TF buffer, [`bimscan_core::tf::TfBuffer`].
 //! - [`offline`]: the pipeline over a recorded bag (`bimscan obstacles`).
 
 pub mod blobs;
 pub mod layer;
 pub mod mapper;
 pub mod offline;
+pub mod params;
 pub mod pipeline;
 pub mod raster;
 pub mod ros;
-pub mod tf;
 
 pub use blobs::Blob;
 pub use layer::EvidenceParams;
 pub use mapper::{GateBand, GateResult, GateStats, MapperParams, ObstacleMapper, Scan};
 pub use pipeline::{gate_csv, Outcome, OwnedScan, ScanPipeline};
-pub use tf::{TfBuffer, TfError};
 
 /// What the mapper rejects.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -44,5 +43,5 @@ pub enum MapperError {
     BadScan(String),
     /// The laser pose at the scan stamp is unknown.
     #[error("no laser pose for the scan: {0}")]
-    Tf(#[from] TfError),
+    Tf(#[from] bimscan_core::tf::TfError),
 }

@@ -20,72 +20,20 @@
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use bimscan_maps::grid::ros::{from_msg, to_msg};
+use bimscan_maps::grid::ros::from_msg;
 use bimscan_msgs::builtin_interfaces::Time;
 use bimscan_msgs::nav_msgs::OccupancyGrid as GridMsg;
 use bimscan_msgs::sensor_msgs::LaserScan;
-use bimscan_msgs::std_msgs::{Float64MultiArray, Header};
+use bimscan_msgs::std_msgs::Float64MultiArray;
+use bimscan_msgs::std_srvs::{TriggerRequest, TriggerResponse};
 use bimscan_msgs::tf2_msgs::TFMessage;
 use bimscan_msgs::visualization_msgs::MarkerArray;
-use bimscan_obstacle_mapper::ros::{gate_msg, markers, scan_from_msg};
-use bimscan_obstacle_mapper::{
-    EvidenceParams, GateBand, MapperParams, ObstacleMapper, Outcome, ScanPipeline,
+use bimscan_obstacle_mapper::params::{NodeParams, NodeSettings};
+use bimscan_obstacle_mapper::ros::{
+    gate_msg, map_updated_msgs, reset_response, scan_from_msg, transforms_from_msg, FrameTransform,
 };
+use bimscan_obstacle_mapper::{ObstacleMapper, Outcome, ScanPipeline};
 use bimscan_runtime::{Node, Qos};
-use serde::{Deserialize, Serialize};
-
-/// `std_srvs/srv/Trigger` request (an empty ROS struct carries one dummy byte).
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-struct TriggerRequest {
-    structure_needs_at_least_one_member: u8,
-}
-
-/// `std_srvs/srv/Trigger` response.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-struct TriggerResponse {
-    success: bool,
-    message: String,
-}
-
-fn read_params(node: &Node) -> anyhow::Result<MapperParams> {
-    let d = MapperParams::default();
-    let e = d.evidence;
-    let band: String = node.param("gate_band", "surface".to_string())?;
-    let gate_band = match band.as_str() {
-        "surface" => GateBand::Surface,
-        "dilated" => GateBand::Dilated,
-        other => anyhow::bail!("parameter gate_band: '{other}' is not 'surface' or 'dilated'"),
-    };
-    let p = MapperParams {
-        map_frame: node.param("map_frame", d.map_frame)?,
-        odom_frame: node.param("odom_frame", d.odom_frame)?,
-        base_frame: node.param("base_frame", d.base_frame)?,
-        laser_frame: node.param("laser_frame", d.laser_frame)?,
-        wall_band_m: node.param("wall_band_m", d.wall_band_m)?,
-        gate_band,
-        gate_threshold: node.param("gate_threshold", d.gate_threshold)?,
-        min_valid_returns: node.param("min_valid_returns", d.min_valid_returns)?,
-        near_wall_m: node.param("near_wall_m", d.near_wall_m)?,
-        min_constraint: node.param("min_constraint", d.min_constraint)?,
-        direction_threshold: node.param("direction_threshold", d.direction_threshold)?,
-        max_integration_range_m: node
-            .param("max_integration_range_m", d.max_integration_range_m)?,
-        no_return_clear_m: node.param("no_return_clear_m", d.no_return_clear_m)?,
-        clear_margin_m: node.param("clear_margin_m", d.clear_margin_m)?,
-        evidence: EvidenceParams {
-            hit: node.param("evidence.hit", e.hit)?,
-            miss: node.param("evidence.miss", e.miss)?,
-            min: node.param("evidence.min", e.min)?,
-            max: node.param("evidence.max", e.max)?,
-            min_evidence: node.param("evidence.min_evidence", e.min_evidence)?,
-            min_persistence_s: node.param("evidence.min_persistence_s", e.min_persistence_s)?,
-        },
-        min_blob_cells: node.param("min_blob_cells", d.min_blob_cells)?,
-        unseen_near_obstacle_m: node.param("unseen_near_obstacle_m", d.unseen_near_obstacle_m)?,
-    };
-    p.validate()?;
-    Ok(p)
-}
 
 fn stamp_of(node: &Node) -> Time {
     let (sec, nanosec) = node.now_stamp();
@@ -94,12 +42,23 @@ fn stamp_of(node: &Node) -> Time {
 
 fn main() -> anyhow::Result<()> {
     let node = Node::from_args("obstacle_mapper")?;
-    let params = read_params(&node)?;
-    let scan_topic: String = node.param("scan_topic", "/scan".to_string())?;
-    let period = node.param_in_range("publish_period_s", 1.0, 0.05, 60.0)?;
-    let max_wait = node.param_in_range("tf_max_wait_s", 0.2, 0.0, 5.0)?;
-    let extrapolation = node.param_in_range("tf_extrapolation_s", 0.1, 0.0, 1.0)?;
+    // One parameter set read into two structs: the mapper's fields and the node's own.
+    let p = NodeParams {
+        mapper: node.read_params()?,
+        settings: node.read_params()?,
+    };
     node.finish_params()?;
+    p.validate()?;
+    let NodeParams {
+        mapper: params,
+        settings,
+    } = p;
+    let NodeSettings {
+        scan_topic,
+        publish_period_s: period,
+        tf_max_wait_s: max_wait,
+        tf_extrapolation_s: extrapolation,
+    } = settings;
 
     let map_sub = node.create_subscription::<GridMsg>("/map", Qos::MAP)?;
     let scan_sub = node.create_subscription::<LaserScan>(&scan_topic, Qos::SENSOR)?;
@@ -113,34 +72,19 @@ fn main() -> anyhow::Result<()> {
     let pipe: Arc<Mutex<Option<ScanPipeline>>> = Arc::new(Mutex::new(None));
     {
         let pipe = pipe.clone();
-        node.create_service_typed::<TriggerRequest, TriggerResponse, _>(
-            "~/reset",
-            "std_srvs/srv/Trigger",
-            move |_req| {
-                let mut guard = pipe.lock().unwrap_or_else(|p| p.into_inner());
-                match guard.as_mut() {
-                    Some(p) => {
-                        let before = p.mapper.stats();
-                        p.mapper.reset();
-                        tracing::info!("obstacle layer reset");
-                        TriggerResponse {
-                            success: true,
-                            message: format!(
-                                "obstacle layer reset after {} scans ({} accepted)",
-                                before.scans, before.accepted
-                            ),
-                        }
-                    }
-                    None => TriggerResponse {
-                        success: false,
-                        message: "no /map received yet: nothing to reset".into(),
-                    },
-                }
-            },
-        )?;
+        node.create_service::<TriggerRequest, TriggerResponse, _>("~/reset", move |_req| {
+            let mut guard = pipe.lock().unwrap_or_else(|p| p.into_inner());
+            let before = guard.as_mut().map(|p| {
+                let before = p.mapper.stats();
+                p.mapper.reset();
+                tracing::info!("obstacle layer reset");
+                before
+            });
+            reset_response(before)
+        })?;
     }
 
-    let mut statics: Vec<(String, String, f64, nalgebra::Isometry3<f64>)> = Vec::new();
+    let mut statics: Vec<FrameTransform> = Vec::new();
     let mut map_frame_id = params.map_frame.clone();
     let mut dropped_before_map = 0u64;
     let mut dirty = false;
@@ -191,18 +135,14 @@ fn main() -> anyhow::Result<()> {
             }
             for (sub, is_static) in [(&tf_static_sub, true), (&tf_sub, false)] {
                 while let Some(msg) = sub.take()? {
-                    for t in msg.transforms {
-                        let Some(iso) = t.transform.to_isometry() else {
-                            tracing::warn!(
-                                "TF {} -> {}: rotation is not a quaternion",
-                                t.header.frame_id,
-                                t.child_frame_id
-                            );
-                            continue;
+                    for t in transforms_from_msg(msg) {
+                        let (parent, child, stamp, iso) = match t {
+                            Ok(t) => t,
+                            Err(e) => {
+                                tracing::warn!("{e}");
+                                continue;
+                            }
                         };
-                        let parent = t.header.frame_id.trim_start_matches('/').to_string();
-                        let child = t.child_frame_id.trim_start_matches('/').to_string();
-                        let stamp = t.header.stamp.to_secs_f64();
                         if is_static {
                             statics.retain(|s| s.1 != child);
                             statics.push((parent.clone(), child.clone(), stamp, iso));
@@ -227,17 +167,11 @@ fn main() -> anyhow::Result<()> {
                     .iter()
                     .any(|o| matches!(o, Outcome::Gated(g) if g.accepted));
                 if dirty && last_publish.elapsed().as_secs_f64() >= period {
-                    let (grid, blobs) = p.mapper.map_updated();
-                    let stamp = stamp_of(&node);
-                    let header = Header {
-                        stamp: stamp.clone(),
-                        frame_id: map_frame_id.clone(),
-                    };
+                    let (grid, markers) =
+                        map_updated_msgs(&p.mapper, &map_frame_id, stamp_of(&node));
                     for e in [
-                        updated_pub.publish(to_msg(&grid, header)).err(),
-                        markers_pub
-                            .publish(markers(&blobs, &grid.geometry, &map_frame_id, stamp))
-                            .err(),
+                        updated_pub.publish(grid).err(),
+                        markers_pub.publish(markers).err(),
                     ]
                     .into_iter()
                     .flatten()

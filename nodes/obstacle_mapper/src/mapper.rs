@@ -528,7 +528,7 @@ impl ObstacleMapper {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tf::planar;
+    use bimscan_core::pose::planar;
     use bimscan_maps::grid::GridGeometry;
 
     /// A 4 x 4 m room at 5 cm: wall cells on the border, inner faces at 0.05 and 3.95 m.

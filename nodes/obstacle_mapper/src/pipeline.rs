@@ -7,11 +7,11 @@
 
 use std::collections::VecDeque;
 
+use bimscan_core::tf::{ns_from_secs, StampedTransform, TfBuffer, TfConfig};
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
 use crate::mapper::{GateResult, ObstacleMapper, Scan};
-use crate::tf::TfBuffer;
 use crate::MapperError;
 
 /// A scan that owns its ranges (what arrives from DDS or a bag).
@@ -95,7 +95,11 @@ impl ScanPipeline {
     ) -> Self {
         Self {
             mapper,
-            tf: TfBuffer::new(cache_s, extrapolation_s),
+            tf: TfBuffer::new(TfConfig {
+                cache_time_s: cache_s,
+                extrapolation_limit_s: extrapolation_s,
+                ..TfConfig::default()
+            }),
             pending: VecDeque::new(),
             newest: f64::NEG_INFINITY,
             max_wait_s,
@@ -111,7 +115,15 @@ impl ScanPipeline {
         t: Isometry3<f64>,
         is_static: bool,
     ) -> Result<Vec<Outcome>, MapperError> {
-        self.tf.insert(parent, child, stamp, t, is_static)?;
+        self.tf.insert(
+            StampedTransform {
+                parent: parent.into(),
+                child: child.into(),
+                stamp_ns: ns_from_secs(stamp),
+                transform: t,
+            },
+            is_static,
+        )?;
         if !is_static {
             self.newest = self.newest.max(stamp);
         }
@@ -149,16 +161,17 @@ impl ScanPipeline {
         while let Some(scan) = self.pending.front() {
             let map_frame = self.mapper.params().map_frame.clone();
             let laser = self.laser_frame(scan).to_string();
+            let stamp_ns = ns_from_secs(scan.stamp);
             let covered = self
                 .tf
                 .latest_common_time(&map_frame, &laser)
-                .is_some_and(|t| t >= scan.stamp);
+                .is_some_and(|t| t >= stamp_ns);
             let timed_out = self.newest > scan.stamp + self.max_wait_s;
             if !(covered || timed_out || all) {
                 break;
             }
             let scan = self.pending.pop_front().expect("front exists");
-            out.push(match self.tf.lookup(&map_frame, &laser, scan.stamp) {
+            out.push(match self.tf.lookup(&map_frame, &laser, stamp_ns) {
                 Err(e) => Outcome::Skipped {
                     stamp: scan.stamp,
                     reason: e.to_string(),

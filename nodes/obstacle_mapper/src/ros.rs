@@ -1,16 +1,80 @@
 //! ROS message conversions of the node, kept out of `main.rs` so they are tested without DDS.
 
+use bimscan_maps::grid::ros::to_msg;
 use bimscan_maps::grid::GridGeometry;
 use bimscan_msgs::builtin_interfaces::Time;
 use bimscan_msgs::geometry_msgs::{Point, Pose, Vector3};
+use bimscan_msgs::nav_msgs::OccupancyGrid as GridMsg;
 use bimscan_msgs::sensor_msgs::LaserScan;
 use bimscan_msgs::std_msgs::{
     ColorRGBA, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout,
 };
+use bimscan_msgs::std_srvs::TriggerResponse;
+use bimscan_msgs::tf2_msgs::TFMessage;
 use bimscan_msgs::visualization_msgs::{Marker, MarkerArray};
+use nalgebra::Isometry3;
 
 use crate::blobs::Blob;
+use crate::mapper::{GateStats, ObstacleMapper};
 use crate::pipeline::{Outcome, OwnedScan};
+
+/// One transform of a `tf2_msgs/TFMessage`: parent and child frame (without a leading `/`),
+/// stamp (s) and the child-to-parent pose.
+pub type FrameTransform = (String, String, f64, Isometry3<f64>);
+
+/// The transforms of a `/tf` or `/tf_static` message, in order; a rotation that is not a
+/// quaternion is an error naming the frames.
+pub fn transforms_from_msg(msg: TFMessage) -> Vec<Result<FrameTransform, String>> {
+    msg.transforms
+        .into_iter()
+        .map(|t| {
+            let iso = t.transform.to_isometry().ok_or_else(|| {
+                format!(
+                    "TF {} -> {}: rotation is not a quaternion",
+                    t.header.frame_id, t.child_frame_id
+                )
+            })?;
+            Ok((
+                t.header.frame_id.trim_start_matches('/').to_string(),
+                t.child_frame_id.trim_start_matches('/').to_string(),
+                t.header.stamp.to_secs_f64(),
+                iso,
+            ))
+        })
+        .collect()
+}
+
+/// `/map_updated` and `/obstacles` for the mapper's current state, in frame `frame`.
+pub fn map_updated_msgs(
+    mapper: &ObstacleMapper,
+    frame: &str,
+    stamp: Time,
+) -> (GridMsg, MarkerArray) {
+    let (grid, blobs) = mapper.map_updated();
+    let header = Header {
+        stamp: stamp.clone(),
+        frame_id: frame.to_string(),
+    };
+    let markers = markers(&blobs, &grid.geometry, frame, stamp);
+    (to_msg(&grid, header), markers)
+}
+
+/// The `~/reset` reply: the counters before the reset, or `None` when there was no layer.
+pub fn reset_response(before: Option<GateStats>) -> TriggerResponse {
+    match before {
+        Some(s) => TriggerResponse {
+            success: true,
+            message: format!(
+                "obstacle layer reset after {} scans ({} accepted)",
+                s.scans, s.accepted
+            ),
+        },
+        None => TriggerResponse {
+            success: false,
+            message: "no /map received yet: nothing to reset".into(),
+        },
+    }
+}
 
 /// The columns of a `~/gate` message (`std_msgs/Float64MultiArray`, one scan per message).
 pub const GATE_LAYOUT: &str = "stamp,ratio,valid,on_wall,accepted";
@@ -183,5 +247,58 @@ mod tests {
         );
         assert_eq!(m.markers[2].points.len(), 4);
         assert!((m.markers[2].points[0].x - 0.15).abs() < 1e-9);
+
+        assert!(!reset_response(None).success);
+        let r = reset_response(Some(GateStats {
+            scans: 7,
+            accepted: 5,
+            ..Default::default()
+        }));
+        assert!(
+            r.success && r.message.contains("7 scans (5 accepted)"),
+            "{}",
+            r.message
+        );
+    }
+
+    #[test]
+    fn tf_messages_become_transforms() {
+        use bimscan_msgs::geometry_msgs::{Quaternion, Transform, TransformStamped};
+        let t = |child: &str, rotation: Quaternion| TransformStamped {
+            header: Header {
+                stamp: Time {
+                    sec: 2,
+                    nanosec: 500_000_000,
+                },
+                frame_id: "/odom".into(),
+            },
+            child_frame_id: child.into(),
+            transform: Transform {
+                rotation,
+                ..Default::default()
+            },
+        };
+        let msg = TFMessage {
+            transforms: vec![
+                t("base_link", Quaternion::from_yaw(0.5)),
+                t(
+                    "bad",
+                    Quaternion {
+                        x: 0.0,
+                        y: 0.0,
+                        z: 0.0,
+                        w: 0.0,
+                    },
+                ),
+            ],
+        };
+        let got = transforms_from_msg(msg);
+        let (parent, child, stamp, iso) = got[0].clone().unwrap();
+        assert_eq!(
+            (parent.as_str(), child.as_str(), stamp),
+            ("odom", "base_link", 2.5)
+        );
+        assert!((iso.rotation.euler_angles().2 - 0.5).abs() < 1e-12);
+        assert!(got[1].as_ref().unwrap_err().contains("bad"));
     }
 }

@@ -5,7 +5,7 @@
 mod common;
 
 use bimscan_obstacle_mapper::{gate_csv, offline, MapperParams, Outcome};
-use bimscan_sim_base::record::write_drive;
+use bimscan_sim::base::record::write_drive;
 
 #[test]
 fn recorded_drive_offline_matches_live_and_meets_the_figures() {

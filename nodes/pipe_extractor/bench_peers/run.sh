@@ -12,10 +12,9 @@ trap 'rm -rf "$work"' EXIT
 inc=$(ls -d /usr/include/pcl-1.* | head -1)
 g++ -O3 -std=c++17 "$here/pcl_cylinder.cpp" -o "$work/pcl_cylinder" -I"$inc" -I/usr/include/eigen3 \
   -lpcl_common -lpcl_io -lpcl_sample_consensus -lpcl_segmentation
-(cd "$repo" && cargo build --release -q -p bimscan-pipe-extractor --no-default-features --bin bench_cylinder)
 sizes=("$@"); [ $# -eq 0 ] && sizes=(20000 200000)
 args=(); for n in "${sizes[@]}"; do args+=(--points "$n"); done
-"$CARGO_TARGET_DIR/release/bench_cylinder" --write-dir "$work" "${args[@]}"
+(cd "$repo" && cargo bench -q -p bimscan-pipe-extractor --no-default-features --bench bench_cylinder -- --write-dir "$work" "${args[@]}")
 for n in "${sizes[@]}"; do
   "$work/pcl_cylinder" "$work/cyl_$n.pcd" 10000
   "$work/pcl_cylinder" "$work/cyl_$n.pcd" 1000

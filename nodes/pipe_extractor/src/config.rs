@@ -1,6 +1,7 @@
 //! Pipelines as data: a YAML file names the components in order with their parameters
 //! (seed paper Table 3, requirements R1-R6). Any parameter can be overridden with
-//! `component.key=value` (nested keys with more dots); unknown components or keys are errors.
+//! `component.key:=value` or `component.key=value` (nested keys with more dots; the
+//! assignment syntax of [`bimscan_core::params`]); unknown components or keys are errors.
 
 use crate::cylinder::RansacParams;
 use crate::elbows::ElbowParams;
@@ -8,6 +9,7 @@ use crate::error::{PipeError, Result};
 use crate::geometry::GeometryParams;
 use crate::merge::MergeParams;
 use crate::stages::{FilterParams, SegmentationParams};
+use bimscan_core::params::Assignment;
 use bimscan_maps::cloud::normals::NormalParams;
 use bimscan_maps::cloud::tiles::TileParams;
 use bimscan_maps::cloud::voxel::VoxelParams;
@@ -285,24 +287,31 @@ impl PipelineDoc {
         Self::parse(&text, path)
     }
 
-    /// Applies `component.key[.key...]=value` (value parsed as YAML: numbers, booleans, lists
-    /// `[1,2,3]`, `null`). A component not in the pipeline is added at its place in the flow.
+    /// Applies `component.key[.key...]:=value` (or `=value`), the one override syntax of
+    /// [`bimscan_core::params`]: the value is read as YAML (numbers, booleans, strings, lists
+    /// `[1,2,3]`; a mapping `{k: 8}` sets each of its keys). A component not in the pipeline is
+    /// added at its place in the flow.
     pub fn apply_override(&mut self, assignment: &str) -> Result<()> {
-        let (key, value) = assignment
-            .split_once('=')
-            .ok_or_else(|| PipeError::param(assignment, "", "overrides are component.key=value"))?;
-        let mut parts = key.trim().split('.');
+        let assignments = Assignment::parse(assignment)
+            .map_err(|e| PipeError::param(assignment, "", &e.to_string()))?;
+        for a in assignments {
+            self.assign(&a.name, a.value.to_yaml())?;
+        }
+        Ok(())
+    }
+
+    /// Sets `component.key[.key...]` to `value`.
+    fn assign(&mut self, name: &str, value: Value) -> Result<()> {
+        let mut parts = name.split('.');
         let comp = Component::parse(parts.next().unwrap_or(""))?;
         let keys: Vec<&str> = parts.collect();
         if keys.is_empty() || keys.iter().any(|k| k.is_empty()) {
             return Err(PipeError::param(
-                key,
-                value,
+                name,
+                format!("{value:?}"),
                 "name a parameter: component.key=value",
             ));
         }
-        let parsed: Value = serde_yaml::from_str(value.trim())
-            .map_err(|e| PipeError::param(key, value, &format!("not a value: {e}")))?;
         let pos = match self.components.iter().position(|(c, _)| *c == comp) {
             Some(p) => p,
             None => {
@@ -323,7 +332,7 @@ impl PipelineDoc {
             }
             let m = node.as_mapping_mut().expect("mapping");
             if i + 1 == keys.len() {
-                m.insert(Value::String((*k).into()), parsed.clone());
+                m.insert(Value::String((*k).into()), value);
                 break;
             }
             node = m
@@ -548,5 +557,8 @@ mod tests {
         let mut d = PipelineDoc::parse(DOC, Path::new("t.yaml")).unwrap();
         assert!(d.apply_override("segmentation").is_err());
         assert!(d.apply_override("nothing.x=1").is_err());
+        // rcl's spelling is the same assignment
+        d.apply_override("segmentation.theta_th:=5").unwrap();
+        assert_eq!(d.build().unwrap().segmentation.theta_th, 5.0);
     }
 }

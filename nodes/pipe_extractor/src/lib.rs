@@ -5,22 +5,20 @@
 //! project setup, input, tiling, LoD, filtering, normals, segmentation (region growing),
 //! cylinders (RANSAC per segment, [`cylinder`]), ScanToGeometry ([`geometry`]),
 //! MergeGeometry ([`merge`]), elbows ([`elbows`]), GeometryToBIM ([`to_bim`]). Pipelines are
-//! YAML data ([`config`]). [`sim`] and [`score`] are the known-answer evidence.
+//! YAML data ([`config`]). The known-answer plant room and its scoring live in `bimscan-sim`
+//! (`scenes::pipes`), used by this crate's tests and benchmarks only.
 
 pub mod cli;
 pub mod config;
 pub mod cylinder;
 pub mod elbows;
 pub mod error;
-pub mod eval;
 pub mod geometry;
 pub mod merge;
 pub mod model;
 pub mod report;
 pub mod ros;
 pub mod run;
-pub mod score;
-pub mod sim;
 pub mod stages;
 pub mod to_bim;
 

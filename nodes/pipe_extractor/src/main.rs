@@ -10,28 +10,27 @@ use bimscan_msgs::visualization_msgs::MarkerArray;
 use bimscan_pipe_extractor::config::load_pipeline;
 use bimscan_pipe_extractor::ros::{markers, network_msg, timings_msg};
 use bimscan_pipe_extractor::run::{run, RunOptions};
-use bimscan_runtime::{Node, NodeParams, Params, Qos, Result as RtResult};
+use bimscan_runtime::{Node, Qos};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 struct ExtractorParams {
     output_dir: String,
     default_pipeline: String,
 }
 
-impl NodeParams for ExtractorParams {
-    fn read(p: &mut Params) -> RtResult<Self> {
-        Ok(Self {
-            output_dir: p.get(
-                "output_dir",
-                std::env::temp_dir()
-                    .join("bimscan_pipes")
-                    .display()
-                    .to_string(),
-            )?,
-            default_pipeline: p.get("default_pipeline", "default".to_string())?,
-        })
+impl Default for ExtractorParams {
+    fn default() -> Self {
+        Self {
+            output_dir: std::env::temp_dir()
+                .join("bimscan_pipes")
+                .display()
+                .to_string(),
+            default_pipeline: "default".into(),
+        }
     }
 }
 

@@ -189,12 +189,11 @@ mod tests {
         assert_eq!(c.r#type, Marker::CYLINDER);
         assert!((c.scale.z - 2.0).abs() < 1e-12 && (c.pose.position.x - 1.0).abs() < 1e-12);
         // The marker's local z maps onto the pipe direction (x).
-        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            c.pose.orientation.w,
-            c.pose.orientation.x,
-            c.pose.orientation.y,
-            c.pose.orientation.z,
-        ));
+        let q = c
+            .pose
+            .orientation
+            .to_unit()
+            .expect("the marker's orientation is a rotation");
         assert!((q * Vector3::z() - Vector3::x()).norm() < 1e-9);
         let msg = network_msg(&net, (1, 2));
         assert_eq!(msg.pipes[0].nominal, "DN80");

@@ -10,6 +10,7 @@ use crate::model::{Pipe, PipeNetwork};
 use crate::stages::{check_stages, process_tile, TileResult, TileStages, TileStats};
 use crate::to_bim::{apply_rules, network_ifc};
 use bimscan_bim::rules::{Catalogue, RuleSet};
+use bimscan_core::resources::peak_rss_mb;
 use bimscan_maps::cloud::io::ply::{read_ply_with, write_ply, PlyWriteOptions};
 use bimscan_maps::cloud::io::read_cloud;
 use bimscan_maps::cloud::tiles::tile_cloud;
@@ -47,19 +48,6 @@ pub struct StageTiming {
     pub seconds: f64,
     /// Peak resident memory of the process so far (VmHWM, MB; NaN where /proc is absent).
     pub peak_rss_mb: f64,
-}
-
-/// The process's peak resident set size so far (Linux VmHWM), MB.
-pub fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|v| v.parse::<f64>().ok())
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
 /// What a run produced.

@@ -6,7 +6,7 @@ use bimscan_maps::cloud::io::ply::{write_ply, PlyWriteOptions};
 use bimscan_maps::cloud::PointCloud;
 use bimscan_pipe_extractor::config::load_pipeline;
 use bimscan_pipe_extractor::run::{run, RunOptions};
-use bimscan_pipe_extractor::sim::{ScanSettings, Scene};
+use bimscan_sim::scenes::pipes::{PipeScene, ScanSettings};
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -45,7 +45,7 @@ fn ifcopenshell_opens_and_meshes_pipes_ifc() {
     let py = python();
     assert!(py.exists(), "Python peer missing at {} (set BIMSCAN_PYTHON; needs ifcopenshell from tests/requirements.txt)", py.display());
     // A small scene: a pipe with a 90° elbow and a second straight pipe, scanned from two stations.
-    let mut scene = Scene::default();
+    let mut scene = PipeScene::default();
     scene.add_route(
         &[[-1.5, 0.0, 1.0], [0.5, 0.0, 1.0], [0.5, 0.0, 2.8]],
         0.05715,

@@ -1,17 +1,21 @@
 //! Known-answer scenes at σ = 2 mm: the issue's acceptance figures, scored as the issue
 //! defines matching, on a simulated multi-station scan with real occlusion.
 
+// Shared with the `pipes_eval` benchmark, which uses all of it.
+#[allow(dead_code)]
+#[path = "../benches/common/eval.rs"]
+mod eval;
+
 use bimscan_pipe_extractor::config::load_pipeline;
-use bimscan_pipe_extractor::eval::evaluate;
-use bimscan_pipe_extractor::score::explain;
-use bimscan_pipe_extractor::sim::{ScanSettings, Scene};
+use bimscan_sim::scenes::pipes::{PipeScene, ScanSettings};
+use eval::{evaluate, explain_pipe};
 
 #[test]
 fn plant_room_at_sigma_2mm_meets_the_acceptance_figures() {
     let (_, p) = load_pipeline("default", &[]).unwrap();
-    let scene = Scene::plant_room();
+    let scene = PipeScene::plant_room();
     let settings = ScanSettings {
-        stations: Scene::plant_room_stations(),
+        stations: PipeScene::plant_room_stations(),
         angular_step: 0.0025,
         sigma: 0.002,
         seed: 11,
@@ -25,7 +29,7 @@ fn plant_room_at_sigma_2mm_meets_the_acceptance_figures() {
         .false_positives
         .iter()
         .filter_map(|id| ev.output.network.pipes.iter().find(|p| p.id == *id))
-        .map(|p| explain(p, &scene))
+        .map(|p| explain_pipe(p, &scene))
         .collect();
     assert!(
         s.visible_pipes >= 15,

@@ -8,8 +8,9 @@
 
 use std::path::PathBuf;
 
+use bimscan_core::params::{split_assignment, Assignment, ParamSource};
+
 use crate::error::{Result, RuntimeError};
-use crate::params::ParamValue;
 
 /// One `-r from:=to` rule.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,22 +23,6 @@ pub struct Remap {
     pub to: String,
 }
 
-/// A parameter source, in command-line order (later sources override earlier ones).
-#[derive(Debug, Clone, PartialEq)]
-pub enum ParamSource {
-    /// `--params-file FILE`.
-    File(PathBuf),
-    /// `-p [node:]name:=value`.
-    Override {
-        /// Node the override is limited to, if any.
-        node: Option<String>,
-        /// Parameter name (dots for nesting).
-        name: String,
-        /// The value, parsed as a YAML scalar or list like rcl does.
-        value: ParamValue,
-    },
-}
-
 /// The parsed command line of one node process.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RosArgs {
@@ -47,7 +32,7 @@ pub struct RosArgs {
     pub namespace: Option<String>,
     /// Topic/service remaps in order.
     pub remaps: Vec<Remap>,
-    /// Parameter files and overrides in order.
+    /// Parameter files and `-p` assignments in order.
     pub params: Vec<ParamSource>,
     /// `--log-level`: a default level and `logger:=level` pairs.
     pub log_levels: Vec<(Option<String>, String)>,
@@ -57,27 +42,6 @@ pub struct RosArgs {
     pub disable_stdout: bool,
     /// The program name and every argument outside `--ros-args ... --`.
     pub user_args: Vec<String>,
-}
-
-fn split_assign(arg: &str, what: &str) -> Result<(Option<String>, String, String)> {
-    let (lhs, rhs) = arg.split_once(":=").ok_or_else(|| {
-        RuntimeError::Args(format!("{what} `{arg}` is not of the form name:=value"))
-    })?;
-    if lhs.is_empty() {
-        return Err(RuntimeError::Args(format!(
-            "{what} `{arg}` has an empty name"
-        )));
-    }
-    // `node:name:=value` limits the rule to one node; a leading `/` is part of a topic name.
-    match lhs.split_once(':') {
-        Some((node, name)) if !node.is_empty() && !name.is_empty() => {
-            Ok((Some(node.to_string()), name.to_string(), rhs.to_string()))
-        }
-        Some(_) => Err(RuntimeError::Args(format!(
-            "{what} `{arg}` has an empty node or name"
-        ))),
-        None => Ok((None, lhs.to_string(), rhs.to_string())),
-    }
 }
 
 impl RosArgs {
@@ -113,17 +77,13 @@ impl RosArgs {
                 "--ros-args" => {}
                 "-p" | "--param" => {
                     let v = value(&arg)?;
-                    let (node, name, raw) = split_assign(&v, "parameter")?;
-                    let value =
-                        ParamValue::parse_cli(&raw).map_err(|message| RuntimeError::Param {
-                            name: name.clone(),
-                            message,
-                        })?;
-                    out.params.push(ParamSource::Override { node, name, value });
+                    out.params
+                        .extend(Assignment::parse(&v)?.into_iter().map(ParamSource::Assign));
                 }
                 "-r" | "--remap" => {
                     let v = value(&arg)?;
-                    let (node, from, to) = split_assign(&v, "remap")?;
+                    let (node, from, to) =
+                        split_assignment(&v, "remap").map_err(RuntimeError::Args)?;
                     match from.as_str() {
                         "__node" | "__name" => out.node_name = Some(to),
                         "__ns" => out.namespace = Some(to),
@@ -175,6 +135,7 @@ impl RosArgs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use bimscan_core::params::ParamValue;
 
     #[test]
     fn parses_the_ros2_conventions() {
@@ -215,20 +176,20 @@ mod tests {
         assert_eq!(a.params.len(), 3);
         assert_eq!(
             a.params[0],
-            ParamSource::Override {
+            ParamSource::Assign(Assignment {
                 node: None,
                 name: "resolution".into(),
                 value: ParamValue::Double(0.1)
-            }
+            })
         );
         assert_eq!(a.params[1], ParamSource::File("a.yaml".into()));
         assert_eq!(
             a.params[2],
-            ParamSource::Override {
+            ParamSource::Assign(Assignment {
                 node: Some("mapper".into()),
                 name: "names".into(),
                 value: ParamValue::StringArray(vec!["a".into(), "b".into()])
-            }
+            })
         );
         assert_eq!(a.log_level_for("mapper"), Some("debug"));
     }

@@ -37,16 +37,9 @@ pub enum RuntimeError {
         /// What is wrong.
         message: String,
     },
-    /// Parameters were given that the node does not know.
-    #[error("unknown parameter(s) for node {node}: {names:?} (known: {known:?})")]
-    UnknownParams {
-        /// Fully qualified node name.
-        node: String,
-        /// The unknown names.
-        names: Vec<String>,
-        /// The names the node declared.
-        known: Vec<String>,
-    },
+    /// Parameters are malformed, of the wrong type or unknown to the node.
+    #[error(transparent)]
+    Params(#[from] bimscan_core::params::ParamError),
     /// A node, topic or service name is invalid.
     #[error("bad ROS name `{name}`: {message}")]
     Name {

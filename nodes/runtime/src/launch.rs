@@ -35,7 +35,7 @@ use std::time::{Duration, Instant};
 use serde_yaml::Value;
 
 use crate::error::{Result, RuntimeError};
-use crate::params::ParamValue;
+use bimscan_core::params::ParamValue;
 
 /// One `param` entry.
 #[derive(Debug, Clone, PartialEq)]

@@ -4,19 +4,15 @@
 //!
 //! ```no_run
 //! use std::time::Duration;
-//! use bimscan_runtime::{Node, NodeParams, Params, Qos, Result};
+//! use bimscan_runtime::{Node, Qos};
 //! # #[derive(serde::Serialize, serde::Deserialize, Clone)] struct OccupancyGrid;
 //! # impl bimscan_msgs::RosMessage for OccupancyGrid { const TYPE_NAME: &'static str = "nav_msgs/msg/OccupancyGrid"; const DDS_TYPE_NAME: &'static str = "nav_msgs::msg::dds_::OccupancyGrid_"; fn schema_text() -> &'static str { "" } }
 //!
+//! #[derive(serde::Serialize, serde::Deserialize)]
+//! #[serde(default)]
 //! struct MapperParams { resolution: f64, frame_id: String }
-//! impl NodeParams for MapperParams {
-//!     fn read(p: &mut Params) -> Result<Self> {
-//!         Ok(MapperParams {
-//!             // refused with a clear message outside [0.005, 1]
-//!             resolution: p.get_in_range("resolution", 0.05, 0.005, 1.0)?,
-//!             frame_id: p.get("frame_id", "map".to_string())?,
-//!         })
-//!     }
+//! impl Default for MapperParams {
+//!     fn default() -> Self { MapperParams { resolution: 0.05, frame_id: "map".into() } }
 //! }
 //!
 //! fn main() -> anyhow::Result<()> {
@@ -37,9 +33,10 @@
 //!
 //! * Names: `scan` resolves in the node's namespace, `~/x` under the node, `/x` is absolute;
 //!   `-r from:=to` remaps, `-r __node:=` / `-r __ns:=` rename the node.
-//! * Parameters: [`Params`] (ROS 2 YAML with `/**` and `ros__parameters`, `-p`); read them all
-//!   through a [`NodeParams`] struct so unknown names fail. `use_sim_time` and
-//!   `service_mapping` are the runtime's own.
+//! * Parameters: the bridge of [`bimscan_core::params`] (ROS 2 YAML with `/**` and
+//!   `ros__parameters`, `-p name:=value`) reads them into the node's serde struct
+//!   ([`Node::params`]) so unknown names fail; [`Params`] adds the values the parameter
+//!   services report. `use_sim_time` and `service_mapping` are the runtime's own.
 //! * QoS: only the presets in [`Qos`]; mismatches with remote endpoints are logged as errors.
 //! * Deployment settings ([`DdsSettings`]): `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`
 //!   (`LOCALHOST` is the default; `SUBNET` on the robot's network), `BIMSCAN_SERVICE_MAPPING`
@@ -72,7 +69,7 @@ pub use args::RosArgs;
 pub use error::{Result, RuntimeError};
 pub use netns::{netns_guard, netns_guard_strict};
 pub use node::{Node, NodeBuilder, Publisher, Subscription};
-pub use params::{FromParam, NodeParams, ParamValue, Params};
+pub use params::Params;
 pub use qos::Qos;
 pub use ros2_client::ServiceMapping;
 pub use service::{ServiceClient, MAX_SERVICE_REPLY_BYTES};

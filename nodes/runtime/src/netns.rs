@@ -30,29 +30,30 @@ pub fn in_private_netns() -> Result<bool> {
     Ok(visible_interfaces()? == ["lo"])
 }
 
-/// Fails unless this process is in a loopback-only network namespace, or the deployment
-/// opted into the host network with `BIMSCAN_ALLOW_HOST_NETWORK=1`.
-pub fn netns_guard() -> Result<()> {
-    let ifs = visible_interfaces()?;
+/// The guard's decision for the interfaces `ifs`: only `lo` passes, unless the deployment
+/// opted into the host network (`allow_host`, never in tests).
+pub fn guard_decision(ifs: Vec<String>, allow_host: bool) -> Result<()> {
     if ifs == ["lo"] {
         return Ok(());
     }
-    if std::env::var(ALLOW_HOST_NETWORK_ENV).as_deref() == Ok("1") {
+    if allow_host {
         tracing::warn!("{ALLOW_HOST_NETWORK_ENV}=1: DDS may use interfaces {ifs:?}");
         return Ok(());
     }
     Err(RuntimeError::NotInPrivateNetns { interfaces: ifs })
 }
 
+/// Fails unless this process is in a loopback-only network namespace, or the deployment
+/// opted into the host network with `BIMSCAN_ALLOW_HOST_NETWORK=1`.
+pub fn netns_guard() -> Result<()> {
+    let allow = std::env::var(ALLOW_HOST_NETWORK_ENV).as_deref() == Ok("1");
+    guard_decision(visible_interfaces()?, allow)
+}
+
 /// The guard for tests: never honours `BIMSCAN_ALLOW_HOST_NETWORK`, so a DDS test run outside
 /// a private namespace FAILS with a clear message instead of touching the real network.
 pub fn netns_guard_strict() -> Result<()> {
-    let ifs = visible_interfaces()?;
-    if ifs == ["lo"] {
-        Ok(())
-    } else {
-        Err(RuntimeError::NotInPrivateNetns { interfaces: ifs })
-    }
+    guard_decision(visible_interfaces()?, false)
 }
 
 #[cfg(test)]
@@ -72,5 +73,24 @@ mod tests {
     fn loopback_only_is_recognised() {
         let text = "h1\nh2\n    lo: 0 0 0\n";
         assert_eq!(interfaces_in_proc_net_dev(text), ["lo"]);
+    }
+
+    #[test]
+    fn only_loopback_passes_unless_the_deployment_opts_in() {
+        let ifs = |names: &[&str]| names.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        assert!(guard_decision(ifs(&["lo"]), false).is_ok());
+        for seen in [&["lo", "eth0"][..], &["eth0"], &[], &["lo", "lo"]] {
+            match guard_decision(ifs(seen), false) {
+                Err(RuntimeError::NotInPrivateNetns { interfaces }) => {
+                    assert_eq!(interfaces, ifs(seen))
+                }
+                other => panic!("{seen:?}: {other:?}"),
+            }
+        }
+        assert!(guard_decision(ifs(&["lo", "eth0"]), true).is_ok());
+        let e = guard_decision(ifs(&["lo", "wlan0"]), false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("wlan0") && e.contains("refusing"), "{e}");
     }
 }

@@ -15,11 +15,12 @@ use serde::{de::DeserializeOwned, Serialize};
 use crate::args::RosArgs;
 use crate::error::{Result, RuntimeError};
 use crate::names;
-use crate::params::{FromParam, NodeParams, ParamValue, Params};
+use crate::params::{to_ros2, Params};
 use crate::qos;
 use crate::settings::{parse_service_mapping, DdsSettings, DiscoveryRange};
 use crate::shutdown;
 use crate::wire::message_type_name;
+use bimscan_core::params::ParamValue;
 
 /// A local endpoint the QoS watchdog compares with remote ones.
 #[derive(Clone)]
@@ -374,17 +375,23 @@ impl Node {
             .expect("the ros2-client node lives until Node is dropped"))
     }
 
-    /// Reads a typed parameter struct and fails on unknown parameters.
-    pub fn params<P: NodeParams>(&self) -> Result<P> {
-        let mut p = self.params.lock().unwrap_or_else(|e| e.into_inner());
-        let out = P::read(&mut p)?;
-        p.finish()?;
-        self.publish_declared(&p);
-        Ok(out)
+    /// Reads the node's parameters into `P` through the bridge ([`bimscan_core::params`]) and
+    /// fails on names `P` does not know: `P` is all of the node's parameters (besides the
+    /// runtime's own `use_sim_time` and `service_mapping`).
+    pub fn params<P: DeserializeOwned + Serialize>(&self) -> Result<P> {
+        let p = self.read_params()?;
+        self.finish_params()?;
+        Ok(p)
+    }
+
+    /// Reads the parameters `P` knows, leaving the others for further reads; call
+    /// [`Node::finish_params`] after the last one.
+    pub fn read_params<P: DeserializeOwned + Serialize>(&self) -> Result<P> {
+        self.params.lock().unwrap_or_else(|e| e.into_inner()).read()
     }
 
     /// Reads one parameter (call [`Node::finish_params`] after the last one).
-    pub fn param<T: FromParam>(&self, name: &str, default: T) -> Result<T> {
+    pub fn param<T: DeserializeOwned + Serialize>(&self, name: &str, default: T) -> Result<T> {
         self.params
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -394,7 +401,7 @@ impl Node {
     /// Reads one parameter that must lie in `[min, max]`.
     pub fn param_in_range<T>(&self, name: &str, default: T, min: T, max: T) -> Result<T>
     where
-        T: FromParam + PartialOrd + std::fmt::Display + Copy,
+        T: DeserializeOwned + Serialize + PartialOrd + std::fmt::Display + Copy,
     {
         self.params
             .lock()
@@ -403,7 +410,7 @@ impl Node {
     }
 
     /// Reads one parameter with a custom check.
-    pub fn param_checked<T: FromParam>(
+    pub fn param_checked<T: DeserializeOwned + Serialize>(
         &self,
         name: &str,
         default: T,
@@ -435,7 +442,7 @@ impl Node {
     fn publish_declared(&self, p: &Params) {
         self.with_raw(|raw| {
             for (name, v) in p.declared() {
-                if let Err(e) = raw.set_parameter(name, v.to_ros2()) {
+                if let Err(e) = raw.set_parameter(name, to_ros2(v)) {
                     tracing::debug!("parameter service: cannot set {name}: {e}");
                 }
             }

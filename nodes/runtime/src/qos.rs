@@ -85,29 +85,123 @@ pub fn describe(q: &QosProfile) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ros2_client::ros2::policy;
+    use ros2_client::ros2::{QosPolicies, QosPolicyBuilder};
 
-    #[test]
-    fn latched_and_sensor_presets_are_what_ros_tools_expect() {
-        assert!(matches!(Qos::MAP.reliability, Reliability::Reliable { .. }));
-        assert_eq!(Qos::MAP.durability, Durability::TransientLocal);
-        assert_eq!(Qos::MAP.history, History::KeepLast { depth: 1 });
-        assert_eq!(Qos::TF_STATIC, Qos::MAP);
-        assert_eq!(Qos::TF.history, History::KeepLast { depth: 100 });
-        assert_eq!(Qos::SENSOR.reliability, Reliability::BestEffort);
-        assert!(matches!(
-            Qos::SERVICES.reliability,
-            Reliability::Reliable { .. }
-        ));
+    /// A profile as ROS 2 documents it (rmw `qos_profiles.h`, Nav2, tf2, rclcpp), in DDS
+    /// policies built here, independently of the presets.
+    fn documented(reliable: bool, transient_local: bool, depth: i32) -> QosPolicies {
+        QosPolicyBuilder::new()
+            .reliability(if reliable {
+                policy::Reliability::Reliable {
+                    max_blocking_time: ros2_client::ros2::Duration::ZERO,
+                }
+            } else {
+                policy::Reliability::BestEffort
+            })
+            .durability(if transient_local {
+                policy::Durability::TransientLocal
+            } else {
+                policy::Durability::Volatile
+            })
+            .history(policy::History::KeepLast { depth })
+            .build()
+    }
+
+    /// What RustDDS puts on the wire for a preset.
+    fn wire(q: QosProfile) -> QosPolicies {
+        QosPolicies::from(&q)
+    }
+
+    fn same_policies(name: &str, got: &QosPolicies, want: &QosPolicies) {
+        // Only the kind matters for matching, not the writer's max_blocking_time.
+        let reliable = |q: &QosPolicies| {
+            q.reliability()
+                .map(|r| matches!(r, policy::Reliability::Reliable { .. }))
+        };
+        assert_eq!(reliable(got), reliable(want), "{name}: reliability");
+        assert_eq!(got.durability(), want.durability(), "{name}: durability");
+        assert_eq!(got.history(), want.history(), "{name}: history");
+    }
+
+    fn presets() -> [(&'static str, QosProfile); 10] {
+        [
+            ("LATCHED", Qos::LATCHED),
+            ("MAP", Qos::MAP),
+            ("TF_STATIC", Qos::TF_STATIC),
+            ("TF", Qos::TF),
+            ("SENSOR", Qos::SENSOR),
+            ("DEFAULT", Qos::DEFAULT),
+            ("SERVICES", Qos::SERVICES),
+            ("CLOUD_TILES", Qos::CLOUD_TILES),
+            ("CLOCK", Qos::CLOCK),
+            ("ROSOUT", Qos::ROSOUT),
+        ]
     }
 
     #[test]
-    fn incompatibilities_are_explained() {
-        assert!(incompatibility(&Qos::MAP, &Qos::MAP).is_none());
-        assert!(incompatibility(&Qos::MAP, &Qos::SENSOR).is_none());
+    fn presets_reach_the_wire_as_the_documented_ros2_profiles() {
+        let table = [
+            // Nav2 map_server / tf2 StaticBroadcasterQoS: latched.
+            ("MAP", documented(true, true, 1)),
+            ("TF_STATIC", documented(true, true, 1)),
+            // tf2 TransformBroadcaster: reliable, volatile, 100.
+            ("TF", documented(true, false, 100)),
+            // rmw_qos_profile_sensor_data.
+            ("SENSOR", documented(false, false, 5)),
+            // rmw_qos_profile_default and rmw_qos_profile_services_default.
+            ("DEFAULT", documented(true, false, 10)),
+            ("SERVICES", documented(true, false, 10)),
+            // rclcpp ClockQoS.
+            ("CLOCK", documented(false, false, 1)),
+            // rcl rosout (without lifespan).
+            ("ROSOUT", documented(true, true, 1000)),
+        ];
+        for (name, want) in &table {
+            let (_, q) = presets().into_iter().find(|(n, _)| n == name).unwrap();
+            same_policies(name, &wire(q), want);
+        }
+    }
+
+    #[test]
+    fn matching_follows_the_dds_request_offer_rules() {
+        // RustDDS's own matching decides; `incompatibility` must explain exactly those pairs.
+        for (wn, w) in presets() {
+            for (rn, r) in presets() {
+                let dds = wire(w.clone()).compliance_failure_wrt(&wire(r.clone()));
+                let ours = incompatibility(&w, &r);
+                assert_eq!(
+                    dds.is_some(),
+                    ours.is_some(),
+                    "writer {wn}, reader {rn}: RustDDS {dds:?}, ours {ours:?}"
+                );
+            }
+        }
+        // What the ROS tools see: a latched map reaches a late transient-local reader and a
+        // plain `ros2 topic echo` (reliable, volatile); a best-effort scan stream does not
+        // reach a reliable reader, a volatile stream not a transient-local one.
+        let echo = documented(true, false, 10);
+        let rviz_map = documented(true, true, 1);
+        let nav2_scan = documented(false, false, 5);
+        assert!(wire(Qos::MAP).compliance_failure_wrt(&rviz_map).is_none());
+        assert!(wire(Qos::MAP).compliance_failure_wrt(&echo).is_none());
+        assert!(wire(Qos::SENSOR)
+            .compliance_failure_wrt(&nav2_scan)
+            .is_none());
+        assert!(wire(Qos::SENSOR).compliance_failure_wrt(&echo).is_some());
+        assert!(wire(Qos::DEFAULT)
+            .compliance_failure_wrt(&rviz_map)
+            .is_some());
         let why = incompatibility(&Qos::SENSOR, &Qos::MAP).unwrap();
         assert!(
             why.contains("RELIABLE") && why.contains("TRANSIENT_LOCAL"),
             "{why}"
         );
+    }
+
+    #[test]
+    fn descriptions_name_the_policies() {
+        assert_eq!(describe(&Qos::MAP), "reliable/transient_local/last(1)");
+        assert_eq!(describe(&Qos::SENSOR), "best_effort/volatile/last(5)");
     }
 }

@@ -1,6 +1,7 @@
 //! In-process DDS tests of the runtime. They need a private loopback-only network namespace
 //! (`tests/netns.sh cargo test ...`) and FAIL, never skip, outside one.
 
+use std::process::Command;
 use std::time::Duration;
 
 use bimscan_msgs::nav_msgs::{GetMapRequest, GetMapResponse, OccupancyGrid};
@@ -25,8 +26,37 @@ fn node(name: &str, domain: u16, mapping: ServiceMapping) -> Node {
 
 #[test]
 fn guard_refuses_outside_a_private_namespace() {
-    // Inside the namespace the guard passes; outside this test fails loudly (on purpose).
+    // Here, inside tests/netns.sh, the guard passes (outside it this test fails on purpose) ...
     bimscan_runtime::netns_guard_strict().expect("DDS tests must run inside tests/netns.sh");
+    // ... and a node started where one more interface is visible is refused before it creates
+    // a participant. The child runs in a namespace nested in this private one, beside a tap
+    // device no process is attached to, so even a broken guard could reach no network.
+    let out = Command::new("unshare")
+        .args([
+            "-n",
+            "--",
+            "sh",
+            "-c",
+            "ip tuntap add dev bimscan0 mode tap && exec \"$0\" params",
+            env!("CARGO_BIN_EXE_runtime_demo"),
+        ])
+        .env_remove("BIMSCAN_ALLOW_HOST_NETWORK")
+        .output()
+        .expect("unshare runs");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!out.status.success(), "the node started: {text}");
+    assert!(
+        text.contains("refusing to start DDS") && text.contains("bimscan0"),
+        "not refused by the guard: {text}"
+    );
+    assert!(
+        !text.contains("node="),
+        "the node got past the guard: {text}"
+    );
 }
 
 #[test]

@@ -7,8 +7,9 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use bimscan_maps::cloud::PointCloud;
+use bimscan_sim::scanner::faro::simulate_scan;
+use bimscan_sim::scanner::{NoiseModel, ScanError as SimulationError, ScanProgress, Scene};
 
-use crate::simulator::{simulate_scan, NoiseModel, ScanProgress, Scene, SimulationError};
 use crate::workflow::{
     DriverStatus, Progress, ScanError, ScanPhase, ScannerDriver, StationRequest,
 };

@@ -19,15 +19,15 @@ use std::sync::Arc;
 use anyhow::{bail, Context};
 
 use bimscan_bim::Model;
+use bimscan_formats::scan_store::{ScanSettings, ScanStore};
 use bimscan_msgs::bimscan_msgs::{
     CloudRef, ScanStationFeedback, ScanStationGoal, ScanStationResult,
 };
 use bimscan_runtime::{GoalOutcome, Node, Qos};
 use bimscan_scan_station::ros::{cloud_ref, feedback, request_from_goal};
-use bimscan_scan_station::scene::{building_scene, world_obstacles};
-use bimscan_scan_station::{
-    run_station, NoiseModel, ScanSettings, ScanStore, SimulatedFaro, WorkflowOptions,
-};
+use bimscan_scan_station::{run_station, SimulatedFaro, WorkflowOptions};
+use bimscan_sim::scanner::{NoiseModel, Scene};
+use bimscan_sim::scenes::site::{building_mesh, world_obstacles};
 
 fn main() -> anyhow::Result<()> {
     let node = Node::from_args("scan_station")?;
@@ -54,11 +54,10 @@ fn main() -> anyhow::Result<()> {
     } else {
         world_obstacles(std::path::Path::new(&world), obstacle_height)?
     };
-    let scene = Arc::new(building_scene(&model, obstacles)?);
-    tracing::info!(
-        "simulated S70 over {scene_ifc}: {} triangles",
-        scene.triangle_count()
-    );
+    let mesh = building_mesh(&model, obstacles)?;
+    let triangles = mesh.triangle_count();
+    let scene = Arc::new(Scene::with(mesh, 0));
+    tracing::info!("simulated S70 over {scene_ifc}: {} triangles", triangles);
     let default_store = ScanStore::open(&store_dir)?;
     let clouds = node.create_publisher::<CloudRef>("/scan_station/clouds", Qos::DEFAULT)?;
     let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), seed as u64, time_scale);

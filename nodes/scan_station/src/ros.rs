@@ -4,12 +4,14 @@
 
 use bimscan_msgs::bimscan_msgs::{CloudRef, ScanStationFeedback, ScanStationGoal};
 use bimscan_msgs::builtin_interfaces::Time;
-use bimscan_msgs::geometry_msgs::{Point, Pose, Quaternion};
+use bimscan_msgs::geometry_msgs::{Point, Pose};
 use bimscan_msgs::sensor_msgs::PointField;
 use bimscan_msgs::std_msgs::Header;
 
+use bimscan_formats::scan_store::{ScanSettings, StationRecord};
+
+use crate::scanner_pose;
 use crate::workflow::{Progress, ScanPhase, StationRequest};
-use crate::{scanner_pose, ScanSettings, StationRecord};
 
 /// A goal that cannot be run as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -77,11 +79,11 @@ pub fn request_from_goal(
 /// The action feedback for a workflow progress report (the action's PHASE_* constants).
 pub fn feedback(p: Progress) -> ScanStationFeedback {
     let phase = match p.phase {
-        ScanPhase::Configuring | ScanPhase::Levelling => 1, // SETTLING
-        ScanPhase::Scanning => 2,                           // SCANNING
-        ScanPhase::Imaging => 3,                            // COLOR
-        ScanPhase::Transferring => 4,                       // DOWNLOADING
-        ScanPhase::Saving | ScanPhase::Done => 5,           // CONVERTING
+        ScanPhase::Configuring | ScanPhase::Levelling => ScanStationFeedback::PHASE_SETTLING,
+        ScanPhase::Scanning => ScanStationFeedback::PHASE_SCANNING,
+        ScanPhase::Imaging => ScanStationFeedback::PHASE_COLOR,
+        ScanPhase::Transferring => ScanStationFeedback::PHASE_DOWNLOADING,
+        ScanPhase::Saving | ScanPhase::Done => ScanStationFeedback::PHASE_CONVERTING,
     };
     ScanStationFeedback {
         phase,
@@ -92,7 +94,6 @@ pub fn feedback(p: Progress) -> ScanStationFeedback {
 /// The CloudRef announcing a persisted station: the file, its frame and its pose in
 /// `parent_frame`, counts, bounds and fields.
 pub fn cloud_ref(record: &StationRecord, parent_frame: &str) -> CloudRef {
-    let [x, y, z, qx, qy, qz, qw] = record.pose;
     let secs = record.started_unix_s.max(0.0);
     let fields = record
         .fields
@@ -121,15 +122,7 @@ pub fn cloud_ref(record: &StationRecord, parent_frame: &str) -> CloudRef {
         uri: format!("file://{}", record.uri),
         format: "ply".into(),
         frame_id: record.frame_id.clone(),
-        pose: Pose {
-            position: Point { x, y, z },
-            orientation: Quaternion {
-                x: qx,
-                y: qy,
-                z: qz,
-                w: qw,
-            },
-        },
+        pose: Pose::from(&record.pose),
         point_count: record.point_count,
         bounds_min: b(record.bounds_min),
         bounds_max: b(record.bounds_max),
@@ -141,7 +134,7 @@ pub fn cloud_ref(record: &StationRecord, parent_frame: &str) -> CloudRef {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use bimscan_msgs::geometry_msgs::PoseStamped;
+    use bimscan_msgs::geometry_msgs::{PoseStamped, Quaternion};
 
     fn goal() -> ScanStationGoal {
         ScanStationGoal {
@@ -205,10 +198,26 @@ mod tests {
             })
             .phase
         };
-        assert_eq!(f(ScanPhase::Levelling), 1);
-        assert_eq!(f(ScanPhase::Scanning), 2);
-        assert_eq!(f(ScanPhase::Imaging), 3);
-        assert_eq!(f(ScanPhase::Transferring), 4);
-        assert_eq!(f(ScanPhase::Done), 5);
+        // The generated constants of `ScanStation.action`: renaming or dropping one, or
+        // mapping a phase to another, fails here.
+        type F = ScanStationFeedback;
+        let expected = [
+            (ScanPhase::Configuring, F::PHASE_SETTLING),
+            (ScanPhase::Levelling, F::PHASE_SETTLING),
+            (ScanPhase::Scanning, F::PHASE_SCANNING),
+            (ScanPhase::Imaging, F::PHASE_COLOR),
+            (ScanPhase::Transferring, F::PHASE_DOWNLOADING),
+            (ScanPhase::Saving, F::PHASE_CONVERTING),
+            (ScanPhase::Done, F::PHASE_CONVERTING),
+        ];
+        for (phase, constant) in expected {
+            assert_eq!(f(phase), constant, "{phase:?}");
+        }
+        // The workflow never reports driving: that phase belongs to the mission, not the
+        // scanner, and must stay distinct from every scanner phase.
+        assert!(expected.iter().all(|(_, c)| *c != F::PHASE_DRIVING));
+        let mut values: Vec<u8> = expected.iter().map(|(_, c)| *c).collect();
+        values.dedup();
+        assert_eq!(values.len(), 5, "five distinct scanner phases: {values:?}");
     }
 }

@@ -13,8 +13,9 @@ use bimscan_maps::cloud::PointCloud;
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
-use crate::settings::{ScanSettings, SettingsError};
-use crate::store::{ScanStore, StationRecord, StoreError};
+use bimscan_formats::scan_store::{
+    validate_station_id, ScanSettings, ScanStore, SettingsError, StationRecord, StoreError,
+};
 
 /// Phase of a station scan, as reported in the action feedback.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
@@ -170,7 +171,7 @@ pub fn run_station(
     mut on_progress: impl FnMut(Progress),
 ) -> Result<StationRecord, ScanError> {
     request.settings.validate()?;
-    crate::store::validate_station_id(&request.station_id)?;
+    validate_station_id(&request.station_id)?;
     let deadline_s = request.settings.estimated_seconds() * options.timeout_factor + 60.0;
     let started = Instant::now();
     let started_wall = std::time::SystemTime::now();
@@ -212,7 +213,14 @@ pub fn run_station(
         phase: ScanPhase::Saving,
         percent: 99.0,
     });
-    let record = store.save(request, &cloud, started_wall, driver.name())?;
+    let record = store.save(
+        &request.station_id,
+        &request.scanner_pose,
+        &request.settings,
+        &cloud,
+        started_wall,
+        driver.name(),
+    )?;
     on_progress(Progress {
         phase: ScanPhase::Done,
         percent: 100.0,

@@ -4,31 +4,15 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 
+use bimscan_formats::scan_store::{ScanSettings, ScanStore};
 use bimscan_maps::cloud::io::read_cloud;
 use bimscan_scan_station::*;
+use bimscan_sim::scanner::{MeshShape, NoiseModel, Scene};
+use bimscan_sim::scenes::box_room;
 use nalgebra::Point3;
 
 fn room() -> Vec<[Point3<f64>; 3]> {
-    let (min, max) = ([0.0, 0.0, 0.0], [8.0, 5.0, 2.8]);
-    let c = |x: usize, y: usize, z: usize| {
-        Point3::new(
-            [min[0], max[0]][x],
-            [min[1], max[1]][y],
-            [min[2], max[2]][z],
-        )
-    };
-    let quads = [
-        [c(0, 0, 0), c(1, 0, 0), c(1, 1, 0), c(0, 1, 0)],
-        [c(0, 0, 1), c(1, 0, 1), c(1, 1, 1), c(0, 1, 1)],
-        [c(0, 0, 0), c(1, 0, 0), c(1, 0, 1), c(0, 0, 1)],
-        [c(0, 1, 0), c(1, 1, 0), c(1, 1, 1), c(0, 1, 1)],
-        [c(0, 0, 0), c(0, 1, 0), c(0, 1, 1), c(0, 0, 1)],
-        [c(1, 0, 0), c(1, 1, 0), c(1, 1, 1), c(1, 0, 1)],
-    ];
-    quads
-        .iter()
-        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-        .collect()
+    box_room([0.0, 0.0, 0.0], [8.0, 5.0, 2.8])
 }
 
 fn request(id: &str) -> StationRequest {
@@ -46,7 +30,7 @@ fn request(id: &str) -> StationRequest {
 fn a_station_is_scanned_reported_and_persisted() {
     let dir = tempfile::tempdir().unwrap();
     let store = ScanStore::open(dir.path()).unwrap();
-    let scene = Arc::new(Scene::from_triangles(&room()).unwrap());
+    let scene = Arc::new(Scene::with(MeshShape::from_triangles(&room()).unwrap(), 0));
     // A small time scale keeps the scanner's clock in play without taking minutes.
     let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), 1, 0.02);
     let options = WorkflowOptions {
@@ -81,7 +65,7 @@ fn a_station_is_scanned_reported_and_persisted() {
         request("s1").settings.measurements()
     );
     // Points land on the room's surfaces once mapped through the recorded pose.
-    let pose = record.isometry();
+    let pose = record.pose;
     for p in cloud.points.iter().step_by(97) {
         let w = pose * p.cast::<f64>();
         let d = [w.x, 8.0 - w.x, w.y, 5.0 - w.y, w.z, 2.8 - w.z]
@@ -100,18 +84,16 @@ fn a_station_is_scanned_reported_and_persisted() {
         ("s1", record.point_count, &record.uri)
     );
     // JSON keeps poses to the last bit or so.
-    assert!(stored[0]
-        .pose
-        .iter()
-        .zip(&record.pose)
-        .all(|(a, b)| (a - b).abs() < 1e-12));
+    let (a, b) = (stored[0].pose, record.pose);
+    assert!((a.translation.vector - b.translation.vector).norm() < 1e-12);
+    assert!(a.rotation.angle_to(&b.rotation) < 1e-12);
 }
 
 #[test]
 fn cancel_stops_the_scan_and_persists_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let store = ScanStore::open(dir.path()).unwrap();
-    let scene = Arc::new(Scene::from_triangles(&room()).unwrap());
+    let scene = Arc::new(Scene::with(MeshShape::from_triangles(&room()).unwrap(), 0));
     // Paced at real speed: this would take minutes without the cancel.
     let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), 1, 1.0);
     let cancel = AtomicBool::new(false);
@@ -136,7 +118,7 @@ fn cancel_stops_the_scan_and_persists_nothing() {
 fn bad_requests_are_refused_with_reasons() {
     let dir = tempfile::tempdir().unwrap();
     let store = ScanStore::open(dir.path()).unwrap();
-    let scene = Arc::new(Scene::from_triangles(&room()).unwrap());
+    let scene = Arc::new(Scene::with(MeshShape::from_triangles(&room()).unwrap(), 0));
     let mut faro = SimulatedFaro::new(scene, NoiseModel::default(), 1, 0.0);
     let mut bad = request("s3");
     bad.settings.quality = 9;

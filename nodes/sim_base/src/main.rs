@@ -11,7 +11,7 @@
 //!   for map_builder when the graph runs without it.
 //!
 //! Parameters: `scenario` (YAML, required: map, hidden obstacles, people, start pose, route,
-//! simulator parameters; see `bimscan_sim_base::scenario`), `publish_map` (true), `seed`
+//! simulator parameters; see `bimscan_sim::base::scenario`), `publish_map` (true), `seed`
 //! (-1 = the scenario's), `time_scale` (1.0: simulated seconds per wall second),
 //! `drive_route` (false: drive the scenario's route without an action client),
 //! `exit_after_route_s` (-1: keep running; otherwise exit that long after `drive_route`
@@ -21,6 +21,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
+use bimscan_core::Pose2;
 use bimscan_maps::grid::ros::to_msg;
 use bimscan_msgs::geometry_msgs::{Pose, PoseStamped};
 use bimscan_msgs::nav2_msgs::{NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult};
@@ -29,11 +30,11 @@ use bimscan_msgs::sensor_msgs::LaserScan;
 use bimscan_runtime::action::GoalOutcome;
 use bimscan_runtime::tf::TfBroadcaster;
 use bimscan_runtime::{Node, Qos};
-use bimscan_sim_base::record::{
+use bimscan_sim::base::record::{
     header, static_transforms, tick_odom, tick_scan, tick_tf, tick_truth, GROUND_TRUTH_TOPIC,
 };
-use bimscan_sim_base::scenario::Scenario;
-use bimscan_sim_base::{NavState, Pose2, Simulator};
+use bimscan_sim::base::scenario::Scenario;
+use bimscan_sim::base::{NavState, Simulator};
 
 // Result error codes. The Jazzy NavigateToPose.action in msgs/idl defines only NONE = 0, so
 // sim_base numbers its own failures (error_msg says what happened).
@@ -70,6 +71,7 @@ fn main() -> anyhow::Result<()> {
     let sim = scenario.simulator()?;
     let params = sim.params().clone();
     let robot = sim.robot().clone();
+    let laser_frame = sim.laser().frame.clone();
     let sim = Arc::new(Mutex::new(sim));
 
     let tf = TfBroadcaster::new(&node)?;
@@ -203,7 +205,7 @@ fn main() -> anyhow::Result<()> {
             odom_pub.publish(tick_odom(&tick, &params, epoch)).err(),
             truth_pub.publish(tick_truth(&tick, &params, epoch)).err(),
             scan_pub
-                .publish(tick_scan(&tick, &params, &robot.laser_frame, epoch))
+                .publish(tick_scan(&tick, &params, &laser_frame, epoch))
                 .err(),
         ]
         .into_iter()

@@ -7,13 +7,8 @@ pub enum PlanError {
     #[error("invalid planner parameters: {0}")]
     Params(String),
     /// The robot description could not be used.
-    #[error("robot description {path}: {reason}")]
-    Urdf {
-        /// The URDF file.
-        path: String,
-        /// What is wrong.
-        reason: String,
-    },
+    #[error("robot description: {0}")]
+    Urdf(#[from] bimscan_core::robot::RobotError),
     /// The map cannot be planned on.
     #[error("map: {0}")]
     Map(String),

@@ -2,10 +2,11 @@
 //! Ridgeback must stand so that every reachable wall surface of a storey is scanned, with
 //! as few stations as possible, each registrable to an earlier one, in a short drive.
 //!
-//! Pipeline ([`plan`]): rooms ([`bimscan_maps::grid::rooms`]) → robot model and reachability
-//! ([`robot`], [`reach`]) → candidates and their visibility ([`visibility`]) → greedy per
-//! room, verification, redundancy removal ([`select`]) → tour ([`tour`]). [`render`] draws
-//! `rooms.png` and `plan.png`; [`output`] writes `stations.json`; [`bim`] reads door widths.
+//! Pipeline ([`plan`]): rooms ([`bimscan_maps::grid::rooms`]) → robot geometry (from the
+//! URDF through [`bimscan_core::robot`]) and reachability ([`reach`]) → candidates and their
+//! visibility ([`visibility`]) → greedy per room, verification, redundancy removal
+//! ([`select`]) → tour ([`tour`]). [`render`] draws `rooms.png` and `plan.png`; [`output`]
+//! writes `stations.json`; [`bim`] reads door widths.
 //! Re-planning after an obstacle update is the same call with `updated` and `scanned` set.
 
 pub mod bim;
@@ -14,9 +15,8 @@ pub mod output;
 pub mod params;
 pub mod reach;
 pub mod render;
-pub mod robot;
+pub mod ros;
 pub mod select;
-pub mod synthetic;
 pub mod tour;
 pub mod visibility;
 
@@ -34,8 +34,10 @@ use bimscan_maps::grid::OccupancyGrid;
 pub use error::PlanError;
 pub use params::PlannerParams;
 
-use reach::{candidates, reachability, route_candidates, Candidate, FootprintStencils};
-use robot::{robot_model, RobotModel};
+use reach::{
+    candidates, reachability, robot_geometry, route_candidates, Candidate, FootprintStencils,
+    RobotGeometry,
+};
 use select::{bridge, select, SelectParams, Selection};
 use tour::TourGrid;
 use visibility::{cover, targets, Coverage, SightLimits, Targets};
@@ -131,17 +133,6 @@ pub struct PlanStats {
     pub cpu_seconds: [f64; 6],
 }
 
-/// CPU time (user + system) of the whole process so far, s; NaN when unavailable.
-pub fn process_cpu_seconds() -> f64 {
-    // SAFETY: getrusage only writes the struct it is given.
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
-        return f64::NAN;
-    }
-    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    s(u.ru_utime) + s(u.ru_stime)
-}
-
 /// A plan and what it rests on.
 #[derive(Debug, Clone)]
 pub struct Plan {
@@ -173,7 +164,7 @@ pub struct Plan {
 #[derive(Debug, Clone)]
 pub struct PlanDetail {
     /// The robot model used.
-    pub robot: RobotModel,
+    pub robot: RobotGeometry,
     /// Cells the robot centre can reach.
     pub reachable: Mask,
     /// Free cells connected to the reachable region (what the plan is for).
@@ -222,9 +213,9 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         }
     }
     let mut stats = PlanStats::default();
-    let robot = robot_model(params)?;
+    let robot = robot_geometry(params)?;
     let t0 = Instant::now();
-    let c0 = process_cpu_seconds();
+    let c0 = bimscan_core::resources::process_cpu_s();
 
     // Rooms from the BIM map (obstacles do not split rooms).
     let door_width_m = req
@@ -245,7 +236,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         },
     );
     let t1 = Instant::now();
-    let c1 = process_cpu_seconds();
+    let c1 = bimscan_core::resources::process_cpu_s();
 
     // What blocks the robot and the scanner: anything not free in the newest map.
     let newest = req.updated.unwrap_or(map);
@@ -270,7 +261,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         data: comps.labels.iter().map(|&l| wanted[l as usize]).collect(),
     };
     let t2 = Instant::now();
-    let c2 = process_cpu_seconds();
+    let c2 = bimscan_core::resources::process_cpu_s();
 
     // Candidates, with the kept stations first.
     let stencils = FootprintStencils::new(&robot, g.resolution);
@@ -301,7 +292,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
     ));
     stats.candidates = cands.len();
     let t3 = Instant::now();
-    let c3 = process_cpu_seconds();
+    let c3 = bimscan_core::resources::process_cpu_s();
 
     // Visibility.
     let floor_step = ((params.floor_sample_m / g.resolution).round() as usize).max(1);
@@ -311,7 +302,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
     let cells: Vec<(usize, usize)> = cands.iter().map(|c| c.cell).collect();
     let mut cov: Coverage = cover(&cells, &blocked, &reach.clearance, &tg, &limits);
     let t4 = Instant::now();
-    let c4 = process_cpu_seconds();
+    let c4 = bimscan_core::resources::process_cpu_s();
 
     // Selection.
     let cand_room: Vec<u32> = cands.iter().map(|c| c.room).collect();
@@ -349,7 +340,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         }
     }
     let t5 = Instant::now();
-    let c5 = process_cpu_seconds();
+    let c5 = bimscan_core::resources::process_cpu_s();
 
     // Tour: kept stations first in their given order, then the rest from the start.
     let kept: Vec<usize> = sel
@@ -404,7 +395,7 @@ pub fn plan(req: &PlanRequest, params: &PlannerParams) -> Result<Plan, PlanError
         .map(|&(c, r)| g.cell_center(c, r))
         .collect();
     let t6 = Instant::now();
-    let c6 = process_cpu_seconds();
+    let c6 = bimscan_core::resources::process_cpu_s();
 
     // Stations in order.
     let mut stations = Vec::new();

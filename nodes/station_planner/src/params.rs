@@ -1,9 +1,14 @@
 //! Planner parameters: scanner, robot, rooms, candidates, coverage, registration, tour.
 //! Defaults come from `../shared/reference/hardware.md` (FARO Focus S70 on a Ridgeback).
 
+use bimscan_core::params::{Layout, ParamError, ParamSet};
 use serde::{Deserialize, Serialize};
 
 use crate::error::PlanError;
+
+/// The node name the planner's parameter files are read for (`station_planner:` or `/**`
+/// blocks of a ROS 2 parameter file).
+const NODE: &str = "/station_planner";
 
 /// The FARO scanner as the planner models it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -152,11 +157,21 @@ impl PlannerParams {
     /// Reads a parameter file: either these keys at the top level, or a ROS 2 parameter file
     /// (`station_planner: ros__parameters: {...}` or `/**: ros__parameters: {...}`).
     pub fn from_yaml(text: &str) -> Result<Self, PlanError> {
-        let value: serde_yaml::Value =
-            serde_yaml::from_str(text).map_err(|e| PlanError::Params(format!("not YAML: {e}")))?;
-        let inner = ros_parameters_block(&value).unwrap_or(value);
-        let p: PlannerParams =
-            serde_yaml::from_value(inner).map_err(|e| PlanError::Params(e.to_string()))?;
+        let mut set = ParamSet::new(NODE);
+        set.apply_yaml(text, "planner parameters", Layout::RosOrPlain)
+            .map_err(params_error)?;
+        let p: PlannerParams = set.into_params().map_err(params_error)?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// These parameters with `name:=value` (or `name=value`) assignments applied, dotted
+    /// names for nested ones (`scanner.max_incidence_deg:=65`), validated.
+    pub fn with_overrides<S: AsRef<str>>(&self, assignments: &[S]) -> Result<Self, PlanError> {
+        let mut set = ParamSet::from_struct(NODE, self).map_err(params_error)?;
+        set.apply_assignments(assignments, "request")
+            .map_err(params_error)?;
+        let p: PlannerParams = set.into_params().map_err(params_error)?;
         p.validate()?;
         Ok(p)
     }
@@ -291,15 +306,54 @@ impl PlannerParams {
     }
 }
 
-/// The `ros__parameters` mapping of a ROS 2 parameter file, if `value` is one.
-fn ros_parameters_block(value: &serde_yaml::Value) -> Option<serde_yaml::Value> {
-    let map = value.as_mapping()?;
-    for (_, node) in map {
-        if let Some(p) = node.as_mapping().and_then(|m| m.get("ros__parameters")) {
-            return Some(p.clone());
+fn params_error(e: ParamError) -> PlanError {
+    PlanError::Params(e.to_string())
+}
+
+/// The station_planner node's own parameters (the planner's come from `params_file`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct NodeParams {
+    /// Planner parameter file ("" = the defaults).
+    pub params_file: String,
+    /// Plan from (`start_x`, `start_y`) instead of the middle of the largest drivable region.
+    pub use_start: bool,
+    /// Start x, m.
+    pub start_x: f64,
+    /// Start y, m.
+    pub start_y: f64,
+    /// Frame of the published plan.
+    pub frame_id: String,
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        NodeParams {
+            params_file: String::new(),
+            use_start: false,
+            start_x: 0.0,
+            start_y: 0.0,
+            frame_id: "map".into(),
         }
     }
-    None
+}
+
+impl NodeParams {
+    /// The planner parameters `params_file` names (the defaults for "").
+    pub fn planner(&self) -> Result<PlannerParams, PlanError> {
+        if self.params_file.is_empty() {
+            return Ok(PlannerParams::default());
+        }
+        let text = std::fs::read_to_string(&self.params_file)
+            .map_err(|e| PlanError::Params(format!("reading {}: {e}", self.params_file)))?;
+        PlannerParams::from_yaml(&text)
+            .map_err(|e| PlanError::Params(format!("in {}: {e}", self.params_file)))
+    }
+
+    /// The start position, when `use_start` says to use one.
+    pub fn start(&self) -> Option<[f64; 2]> {
+        self.use_start.then_some([self.start_x, self.start_y])
+    }
 }
 
 #[cfg(test)]
@@ -333,5 +387,37 @@ mod tests {
         .unwrap();
         assert_eq!(p.candidate_spacing_m, 0.75);
         assert_eq!(p.rooms.door_width_m, 1.2);
+        // the shipped file reads and keeps the defaults it spells out
+        let shipped = include_str!("../../../launch_configs/params/station_planner.yaml");
+        let p = PlannerParams::from_yaml(shipped).unwrap();
+        assert_eq!(p.scanner, ScannerParams::default());
+        assert_eq!(
+            p.robot.urdf.as_deref(),
+            Some("nodes/sim_base/urdf/ridgeback.urdf")
+        );
+    }
+
+    #[test]
+    fn overrides_in_both_spellings_and_unknown_names() {
+        let d = PlannerParams::default();
+        let p = d
+            .with_overrides(&["scanner.max_incidence_deg=65", "candidates_per_room:=20"])
+            .unwrap();
+        assert_eq!(p.scanner.max_incidence_deg, 65.0);
+        assert_eq!(p.candidates_per_room, 20);
+        assert_eq!(p.rooms, d.rooms);
+        let p = d.with_overrides(&["scanner.mount_height_m=1.5"]).unwrap();
+        assert_eq!(p.scanner.mount_height_m, Some(1.5));
+        let e = d
+            .with_overrides(&["scanner.max_incidenc=65"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("scanner.max_incidenc"), "{e}");
+        let e = d
+            .with_overrides(&["scanner.max_incidence_deg=95"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("scanner.max_incidence_deg"), "{e}");
+        assert!(d.with_overrides(&["candidates_per_room"]).is_err());
     }
 }

@@ -7,8 +7,62 @@ use bimscan_maps::grid::morphology::{distance_transform, Mask};
 use bimscan_maps::grid::rooms::{label_components, Components, Connectivity, RoomMap};
 use bimscan_maps::grid::GridGeometry;
 
+use bimscan_core::robot::RobotModel;
+
 use crate::error::PlanError;
-use crate::robot::RobotModel;
+use crate::params::PlannerParams;
+
+/// The geometry the planner needs from the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotGeometry {
+    /// Footprint length along the robot's x axis, m (padding included).
+    pub length_m: f64,
+    /// Footprint width along y, m (padding included).
+    pub width_m: f64,
+    /// Footprint centre in the robot frame (x, y), m.
+    pub center_offset: [f64; 2],
+    /// Scanner optical centre above the floor, m.
+    pub scanner_height_m: f64,
+}
+
+impl RobotGeometry {
+    /// Radius of the largest circle inside the footprint, m: the clearance a path needs.
+    pub fn inscribed_radius_m(&self) -> f64 {
+        0.5 * self.length_m.min(self.width_m)
+    }
+}
+
+/// Scanner height used when neither a URDF nor `scanner.mount_height_m` says otherwise.
+pub const DEFAULT_SCANNER_HEIGHT_M: f64 = 1.3;
+
+/// The robot geometry of `params`: footprint and scanner height from the URDF's
+/// [`RobotModel`] when one is named (footprint = collision box of `robot.footprint_link`,
+/// scanner = `robot.scanner_link` above the floor), else the footprint box of the parameters;
+/// `scanner.mount_height_m` overrides the height; `robot.padding_m` pads every side.
+pub fn robot_geometry(params: &PlannerParams) -> Result<RobotGeometry, PlanError> {
+    let r = &params.robot;
+    let mut geometry = RobotGeometry {
+        length_m: r.length_m + 2.0 * r.padding_m,
+        width_m: r.width_m + 2.0 * r.padding_m,
+        center_offset: [0.0, 0.0],
+        scanner_height_m: params
+            .scanner
+            .mount_height_m
+            .unwrap_or(DEFAULT_SCANNER_HEIGHT_M),
+    };
+    if let Some(path) = &r.urdf {
+        let model = RobotModel::from_urdf_file(path.as_ref(), None, &r.footprint_link)?;
+        let scanner_height_m = model.height_above_floor(&r.scanner_link, "scanner")?;
+        let [length, width] = model.footprint_size();
+        geometry.length_m = length + 2.0 * r.padding_m;
+        geometry.width_m = width + 2.0 * r.padding_m;
+        geometry.center_offset = model.footprint_center();
+        if params.scanner.mount_height_m.is_none() {
+            geometry.scanner_height_m = scanner_height_m;
+        }
+    }
+    Ok(geometry)
+}
 
 /// Yaws tried for a station's footprint, radians (the box is symmetric under 180°).
 pub const STATION_YAWS: [f64; 4] = [
@@ -35,7 +89,7 @@ pub struct Reach {
 pub fn reachability(
     blocked: &Mask,
     geometry: &GridGeometry,
-    robot: &RobotModel,
+    robot: &RobotGeometry,
     start: Option<[f64; 2]>,
 ) -> Result<Reach, PlanError> {
     let (w, h) = (blocked.width, blocked.height);
@@ -147,7 +201,7 @@ pub struct FootprintStencils {
 
 impl FootprintStencils {
     /// Stencils for `robot` on a grid of `resolution`.
-    pub fn new(robot: &RobotModel, resolution: f64) -> Self {
+    pub fn new(robot: &RobotGeometry, resolution: f64) -> Self {
         let (hl, hw) = (0.5 * robot.length_m, 0.5 * robot.width_m);
         let reach = ((hl * hl + hw * hw).sqrt()
             + robot.center_offset[0].hypot(robot.center_offset[1]))

@@ -13,7 +13,8 @@ use std::path::Path;
 
 use bimscan_maps::grid::nav2::read_map;
 use bimscan_maps::grid::OccupancyGrid;
-use bimscan_station_planner::{plan, synthetic, Plan, PlanRequest, PlannerParams};
+use bimscan_sim::scenes::floors as synthetic;
+use bimscan_station_planner::{plan, Plan, PlanRequest, PlannerParams};
 use good_lp::{constraint, microlp, variable, Expression, ProblemVariables, SolverModel};
 
 /// Shared (wall cells, floor samples) of two sorted target lists.

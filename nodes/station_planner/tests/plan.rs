@@ -2,9 +2,10 @@
 //! when") checked from the outside.
 
 use bimscan_maps::grid::morphology::{distance_transform, Mask};
+use bimscan_sim::scenes::floors as synthetic;
 use bimscan_station_planner::reach::FootprintStencils;
 use bimscan_station_planner::visibility::{cover, SightLimits};
-use bimscan_station_planner::{plan, synthetic, KeptStation, PlanRequest, PlannerParams};
+use bimscan_station_planner::{plan, KeptStation, PlanRequest, PlannerParams};
 
 fn request(map: &bimscan_maps::grid::OccupancyGrid) -> PlanRequest<'_> {
     PlanRequest {

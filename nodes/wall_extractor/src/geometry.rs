@@ -48,10 +48,10 @@ pub struct WallDims {
     pub mid_point: Point3<f64>,
 }
 
-/// Room wireframe: corner vertices and edges.
+/// Room wireframe: corner vertices and edges; also the `wireframe` of `walls.json`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Wireframe {
-    /// Vertices (m).
+    /// Vertices (m, cloud frame).
     pub vertices: Vec<[f64; 3]>,
     /// Edges as vertex index pairs.
     pub edges: Vec<[usize; 2]>,

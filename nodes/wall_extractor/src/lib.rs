@@ -6,10 +6,9 @@
 //! faces ([`matching`]), 2 m straightedge flatness ([`flatness`]), as-built dimensions and
 //! the room wireframe ([`geometry`]); [`output`] writes `walls.json`, `wireframe.obj`, heat
 //! maps and `report.html`. [`run`] goes from files to files (shared by `bimscan walls` and
-//! the node's service), [`ros`] turns an inspection into messages and markers. [`sim`]
-//! builds known-answer rooms and scans them.
+//! the node's service), [`ros`] turns an inspection into messages and markers. The known-answer rooms live in
+//! `bimscan-sim` (`scenes::walls`), used by this crate's tests and benchmark only.
 
-pub mod clock;
 pub mod flatness;
 pub mod geometry;
 pub mod lod;
@@ -19,22 +18,22 @@ pub mod plane;
 pub mod ros;
 pub mod run;
 pub mod segment;
-pub mod sim;
 
 /// Re-exported so callers (the CLI) use the same nalgebra as the library.
 pub use nalgebra;
 
+use bimscan_core::params::ParamValue;
 use bimscan_maps::cloud::{CloudError, PointCloud};
 use nalgebra::{Isometry3, Point3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::clock::{Clock, StageTime};
 use crate::flatness::{FlatnessParams, WallFlatness};
 use crate::geometry::{GeometryParams, WallDims, WallInput, Wireframe};
 use crate::matching::{DesignFace, MatchParams, ScannedWall};
 use crate::plane::Plane;
 use crate::segment::{PlaneClass, SegmentParams, SegmentTimings};
+use bimscan_core::resources::{Clock, StageTime};
 
 /// What can go wrong in a wall inspection.
 #[derive(Debug, thiserror::Error)]
@@ -65,7 +64,7 @@ pub enum Error {
     },
 }
 
-/// All inspection parameters; [`InspectParams::set`] takes `key=value` pairs.
+/// All inspection parameters; [`InspectParams::set`] takes `key:=value` assignments.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct InspectParams {
     /// Plane extraction.
@@ -104,30 +103,32 @@ impl InspectParams {
         "corner_search",
     ];
 
-    /// Sets one parameter from text; unknown keys and meaningless values are errors.
-    pub fn set(&mut self, key: &str, value: &str) -> Result<(), Error> {
+    /// Sets one parameter (a value of a `name:=value` assignment, parsed by
+    /// [`bimscan_core::params`]); unknown keys and meaningless values are errors.
+    pub fn set(&mut self, key: &str, value: &ParamValue) -> Result<(), Error> {
         let bad = |m: String| Error::Param {
             key: key.to_string(),
             message: m,
         };
-        let num = |v: &str| -> Result<f64, Error> {
-            let x: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| bad(format!("'{v}' is not a number")))?;
+        let num = |v: &ParamValue| -> Result<f64, Error> {
+            let x = match *v {
+                ParamValue::Double(x) => x,
+                ParamValue::Integer(i) => i as f64,
+                _ => return Err(bad(format!("{v} is not a number"))),
+            };
             if !x.is_finite() || x <= 0.0 {
                 return Err(bad(format!("{x} must be a positive finite number")));
             }
             Ok(x)
         };
-        let count = |v: &str| -> Result<usize, Error> {
-            v.trim()
-                .parse::<usize>()
-                .ok()
-                .filter(|&n| n > 0)
-                .ok_or_else(|| bad(format!("'{v}' is not a positive integer")))
+        let count = |v: &ParamValue| -> Result<usize, Error> {
+            match *v {
+                ParamValue::Integer(i) if i > 0 => usize::try_from(i).ok(),
+                _ => None,
+            }
+            .ok_or_else(|| bad(format!("{v} is not a positive integer")))
         };
-        let fraction = |v: &str| -> Result<f64, Error> {
+        let fraction = |v: &ParamValue| -> Result<f64, Error> {
             let x = num(v)?;
             if x > 1.0 {
                 return Err(bad(format!("{x} is not a fraction in (0, 1]")));

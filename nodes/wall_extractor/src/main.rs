@@ -12,26 +12,25 @@ use std::sync::Arc;
 use bimscan_msgs::bimscan_msgs::{InspectWallsRequest, InspectWallsResponse, WallInspectionArray};
 use bimscan_msgs::geometry_msgs::Pose;
 use bimscan_msgs::visualization_msgs::MarkerArray;
-use bimscan_runtime::{Node, NodeParams, Params, Qos, Result as RtResult};
+use bimscan_runtime::{Node, Qos};
 use bimscan_wall_extractor::nalgebra::Isometry3;
 use bimscan_wall_extractor::ros::{inspection_msg, markers, wall_msgs};
-use bimscan_wall_extractor::run::{rigid_from_row_major, run, RunRequest};
+use bimscan_wall_extractor::run::{frame_transform, run, RunRequest};
 
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 struct WallParams {
     output_dir: String,
 }
 
-impl NodeParams for WallParams {
-    fn read(p: &mut Params) -> RtResult<Self> {
-        Ok(Self {
-            output_dir: p.get(
-                "output_dir",
-                std::env::temp_dir()
-                    .join("bimscan_walls")
-                    .display()
-                    .to_string(),
-            )?,
-        })
+impl Default for WallParams {
+    fn default() -> Self {
+        Self {
+            output_dir: std::env::temp_dir()
+                .join("bimscan_walls")
+                .display()
+                .to_string(),
+        }
     }
 }
 
@@ -61,7 +60,7 @@ fn pose_isometry(p: &Pose) -> Result<Isometry3<f64>, String> {
 /// frame_transform when given (not all zero), else the CloudRef pose.
 fn scan_to_map(req: &InspectWallsRequest) -> Result<Isometry3<f64>, String> {
     if req.frame_transform.iter().any(|&x| x != 0.0) {
-        return rigid_from_row_major(&req.frame_transform).map_err(|e| e.to_string());
+        return frame_transform(&req.frame_transform).map_err(|e| e.to_string());
     }
     if req.cloud.uri.trim().is_empty() {
         return Ok(Isometry3::identity());

@@ -45,22 +45,14 @@ pub struct WallJson {
     pub pass: bool,
 }
 
-/// `{"vertices": [[x,y,z], ...], "edges": [[i,j], ...]}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct WireframeJson {
-    /// Vertices (m, cloud frame).
-    pub vertices: Vec<[f64; 3]>,
-    /// Edges.
-    pub edges: Vec<[usize; 2]>,
-}
-
 /// The whole `walls.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WallsJson {
     /// Inspected walls.
     pub walls: Vec<WallJson>,
-    /// Room wireframe.
-    pub wireframe: WireframeJson,
+    /// Room wireframe (`{"vertices": [[x,y,z], ...], "edges": [[i,j], ...]}`, vertices
+    /// rounded to 10 µm).
+    pub wireframe: Wireframe,
 }
 
 fn round(x: f64, digits: i32) -> f64 {
@@ -97,7 +89,7 @@ impl WallsJson {
         let wf = &ins.wireframe;
         WallsJson {
             walls,
-            wireframe: WireframeJson {
+            wireframe: Wireframe {
                 vertices: wf
                     .vertices
                     .iter()

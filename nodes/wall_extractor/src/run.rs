@@ -4,7 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion, Vector3};
+use bimscan_core::params::Assignment;
+use bimscan_core::pose::rigid_from_row_major;
+use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::matching::DesignFace;
 use crate::{asbuilt_corrections, inspect, output, InspectParams, Inspection};
@@ -100,45 +102,23 @@ pub struct RunOutput {
     pub warnings: Vec<String>,
 }
 
-/// Parses `key=value` overrides onto the defaults.
+/// Applies `key:=value` (or `key=value`) assignments, parsed by [`bimscan_core::params`],
+/// onto the defaults.
 pub fn parse_params(pairs: &[String]) -> Result<InspectParams, RunError> {
     let mut params = InspectParams::default();
-    for kv in pairs {
-        let (k, v) = kv
-            .split_once('=')
-            .ok_or_else(|| RunError::Request(format!("parameter '{kv}': expected key=value")))?;
+    for a in Assignment::parse_all(pairs).map_err(|e| RunError::Request(e.to_string()))? {
         params
-            .set(k.trim(), v)
+            .set(&a.name, &a.value)
             .map_err(|e| RunError::Request(e.to_string()))?;
     }
     Ok(params)
 }
 
-/// A rigid transform from 16 row-major numbers of a 4x4 matrix; scaling, mirroring and a
-/// projective last row are refused.
-pub fn rigid_from_row_major(m: &[f64]) -> Result<Isometry3<f64>, RunError> {
-    let bad = |s: String| RunError::Request(format!("frame transform: {s}"));
-    if m.len() != 16 || m.iter().any(|x| !x.is_finite()) {
-        return Err(bad(format!(
-            "needs 16 finite numbers (row-major 4x4), got {}",
-            m.len()
-        )));
-    }
-    let m = Matrix4::from_row_slice(m);
-    let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
-    if (r.transpose() * r - Matrix3::identity()).abs().max() > 1e-6 || r.determinant() < 0.0 {
-        return Err(bad(
-            "the 3x3 part is not a rotation (scaling and mirroring are not allowed)".into(),
-        ));
-    }
-    if (m[(3, 0)], m[(3, 1)], m[(3, 2)], m[(3, 3)]) != (0.0, 0.0, 0.0, 1.0) {
-        return Err(bad("the last row must be 0 0 0 1".into()));
-    }
-    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-    Ok(Isometry3::from_parts(
-        Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
-        rot,
-    ))
+/// The request's frame transform from 16 row-major numbers of a 4x4 matrix
+/// ([`bimscan_core::pose::rigid_from_row_major`]: scaling, mirroring and a projective last
+/// row are refused).
+pub fn frame_transform(m: &[f64]) -> Result<Isometry3<f64>, RunError> {
+    rigid_from_row_major(m).map_err(|e| RunError::Request(format!("frame transform: {e}")))
 }
 
 /// Runs one inspection from files to files.
@@ -259,14 +239,14 @@ mod tests {
             m[i * 5] = 1.0;
         }
         m[3] = 2.5;
-        let t = rigid_from_row_major(&m).unwrap();
+        let t = frame_transform(&m).unwrap();
         assert!((t.translation.vector.x - 2.5).abs() < 1e-12);
         m[0] = 2.0;
-        assert!(rigid_from_row_major(&m)
+        assert!(frame_transform(&m)
             .unwrap_err()
             .to_string()
             .contains("not a rotation"));
-        assert!(rigid_from_row_major(&m[..12]).is_err());
+        assert!(frame_transform(&m[..12]).is_err());
         let e = parse_params(&["voxle=0.02".into()])
             .unwrap_err()
             .to_string();

@@ -14,11 +14,11 @@ use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::clock::{Clock, StageTime};
 use crate::flatness::WallFrame;
 use crate::lod::{voxel_lod, Lod};
 use crate::plane::{fit_plane_robust, Plane};
 use crate::Error;
+use bimscan_core::resources::{Clock, StageTime};
 
 /// What a plane is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -11,9 +11,9 @@
 use std::path::PathBuf;
 
 use bimscan_maps::cloud::io::ply::{write_ply, PlyWriteOptions};
+use bimscan_sim::scenes::walls::{self as sim, ifc::design_ifc, scan::scan, ScanSpec};
 use bimscan_wall_extractor::nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use bimscan_wall_extractor::run::{run, RunRequest};
-use bimscan_wall_extractor::sim::{self, ifc::design_ifc, scan::scan, ScanSpec};
 
 fn python() -> PathBuf {
     match std::env::var("BIMSCAN_PYTHON") {
@@ -56,6 +56,12 @@ print(json.dumps(out))
 fn check_room(name: &str, points: usize, to_map: Option<Isometry3<f64>>) {
     let py = python();
     if !py.exists() {
+        // tests/run_all.sh names the interpreter: there a missing peer is a failure, not a skip.
+        assert!(
+            std::env::var_os("BIMSCAN_PYTHON").is_none(),
+            "BIMSCAN_PYTHON={} does not exist: the IfcOpenShell cross-check cannot run",
+            py.display()
+        );
         eprintln!(
             "\n*** SKIPPED asbuilt IfcOpenShell check: no Python interpreter at {} \
              (set BIMSCAN_PYTHON or create the venv from tests/requirements.txt) ***\n",

@@ -3,9 +3,11 @@
 //! measured quantity against the room's specification. The as-built IFC is checked by
 //! IfcOpenShell in `asbuilt_ifcopenshell.rs`.
 
+use bimscan_sim::scenes::walls::{
+    self as sim, ifc::design_ifc, scan::scan, truth, RoomSpec, ScanSpec,
+};
 use bimscan_wall_extractor::flatness::cells_in;
 use bimscan_wall_extractor::matching::DesignFace;
-use bimscan_wall_extractor::sim::{self, ifc::design_ifc, scan::scan, truth, RoomSpec, ScanSpec};
 use bimscan_wall_extractor::{inspect, InspectParams, Inspection};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 

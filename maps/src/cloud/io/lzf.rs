@@ -1,8 +1,18 @@
 //! LZF decompression (liblzf format, as used by PCD `binary_compressed`). The format is a
 //! dozen lines; the crates that offer it bind the C library, so it is written here.
 
+/// Largest output per input byte of the LZF format (a 3-byte back reference of 264 bytes).
+const MAX_EXPANSION: usize = 88;
+
 /// Decompresses `input` into exactly `expected` bytes, or says why it cannot.
 pub(crate) fn decompress(input: &[u8], expected: usize) -> Result<Vec<u8>, String> {
+    // The most one control byte can produce is a long back reference: 3 bytes for 264.
+    if expected > input.len().saturating_mul(MAX_EXPANSION) {
+        return Err(format!(
+            "the announced {expected} bytes cannot come from {} compressed bytes (LZF expands at most {MAX_EXPANSION}x)",
+            input.len()
+        ));
+    }
     let mut out = Vec::with_capacity(expected);
     let mut ip = 0;
     while ip < input.len() {

@@ -92,16 +92,87 @@ impl LoadReport {
     }
 }
 
+/// Default of [`ReadLimits::max_points`]: 500 M points (about 10 GB as a cloud with
+/// intensity and colour), five times the largest cloud the pipelines were measured on.
+pub const DEFAULT_MAX_POINTS: usize = 500_000_000;
+
+/// What a reader accepts from an untrusted file beyond what its size bounds. Memory reserved
+/// from header fields is always capped by what the file's real size can hold; these limits
+/// stop files whose data expands (compressed bodies, zero-bit E57 fields) before they exhaust
+/// memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadLimits {
+    /// Most point records a file may announce or hold (before NaN dropping).
+    pub max_points: usize,
+}
+
+impl Default for ReadLimits {
+    fn default() -> Self {
+        Self {
+            max_points: DEFAULT_MAX_POINTS,
+        }
+    }
+}
+
+impl ReadLimits {
+    /// Fails when `points` (announced by `field`) exceeds [`Self::max_points`].
+    pub(crate) fn check_points(&self, src: &str, field: &str, points: u64) -> CloudResult<()> {
+        if points > self.max_points as u64 {
+            return Err(CloudError::header(
+                src,
+                format!(
+                    "{field} announces {points} points, more than the limit of {} (ReadLimits::max_points)",
+                    self.max_points
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Reads any supported point-cloud file, chosen by extension.
 pub fn read_cloud(path: impl AsRef<Path>) -> CloudResult<(PointCloud, LoadReport)> {
+    read_cloud_with_limits(path, &ReadLimits::default())
+}
+
+/// [`read_cloud`] with explicit limits.
+pub fn read_cloud_with_limits(
+    path: impl AsRef<Path>,
+    limits: &ReadLimits,
+) -> CloudResult<(PointCloud, LoadReport)> {
     let path = path.as_ref();
     match CloudFormat::from_path(path)? {
-        CloudFormat::Ply => ply::read_ply(path),
-        CloudFormat::Xyz => xyz::read_xyz(path),
-        CloudFormat::Pcd => pcd::read_pcd(path),
-        CloudFormat::E57 => e57::read_e57(path),
-        CloudFormat::Las => las::read_las(path),
+        CloudFormat::Ply => {
+            ply::read_ply_with_limits(path, &[], limits).map(|(cloud, report, _)| (cloud, report))
+        }
+        CloudFormat::Xyz => xyz::read_xyz_with_limits(path, limits),
+        CloudFormat::Pcd => pcd::read_pcd_with_limits(path, limits),
+        CloudFormat::E57 => e57::read_e57_with_limits(path, limits),
+        CloudFormat::Las => las::read_las_with_limits(path, limits),
     }
+}
+
+/// Runs a third-party format library on untrusted input, turning a panic inside it into an
+/// error naming the file: malformed input must never take the process down.
+pub(crate) fn guard_library<T>(
+    src: &str,
+    library: &str,
+    f: impl FnOnce() -> CloudResult<T>,
+) -> CloudResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|_| {
+        Err(CloudError::Format {
+            source_name: src.to_owned(),
+            message: format!("the {library} library failed on malformed input"),
+        })
+    })
+}
+
+/// Capacity to reserve for `announced` items of at least `min_bytes` each from a source of
+/// `available` bytes: never more than the bytes can hold, so a lying header cannot make a
+/// reader allocate memory the file does not back.
+pub(crate) fn capped_capacity(announced: u64, available: u64, min_bytes: u64) -> usize {
+    let fits = available / min_bytes.max(1);
+    usize::try_from(announced.min(fits)).unwrap_or(usize::MAX)
 }
 
 /// A read-only view of a whole file: memory-mapped when possible (no copy, pages shared with
@@ -134,4 +205,67 @@ pub(crate) fn open_bytes(path: &Path) -> CloudResult<FileBytes> {
     std::fs::read(path)
         .map(FileBytes::Owned)
         .map_err(|e| CloudError::io(path, e))
+}
+
+/// Limits the fuzz entry points use: small enough that a hostile header is refused long
+/// before memory runs short, large enough for every seed.
+#[doc(hidden)]
+pub const FUZZ_LIMITS: ReadLimits = ReadLimits {
+    max_points: 1 << 22,
+};
+
+/// Everything a reader does with untrusted bytes of `format`, for the fuzz targets and the
+/// regression tests: parse (through a temporary file for the formats whose library reads
+/// files), ignore the result. Must never panic.
+#[doc(hidden)]
+pub fn fuzz_cloud(format: CloudFormat, bytes: &[u8]) {
+    let src = "fuzz";
+    let _ = match format {
+        CloudFormat::Ply => {
+            ply::parse_ply_with_limits(bytes, src, &["nx"], &FUZZ_LIMITS).map(|(c, r, _)| (c, r))
+        }
+        CloudFormat::Pcd => pcd::parse_pcd_with_limits(bytes, src, &FUZZ_LIMITS),
+        CloudFormat::Xyz => xyz::parse_xyz_with_limits(bytes, src, &FUZZ_LIMITS),
+        CloudFormat::E57 | CloudFormat::Las => {
+            let ext = if format == CloudFormat::E57 {
+                "e57"
+            } else {
+                "las"
+            };
+            let path = std::env::temp_dir().join(format!(
+                "bimscan-maps-fuzz-{}-{:?}.{ext}",
+                std::process::id(),
+                std::thread::current().id()
+            ));
+            if std::fs::write(&path, bytes).is_err() {
+                return;
+            }
+            let r = read_cloud_with_limits(&path, &FUZZ_LIMITS);
+            let _ = std::fs::remove_file(&path);
+            r
+        }
+    };
+}
+
+/// The LZF decoder on untrusted bytes: the first 4 bytes (little endian) are the announced
+/// size, the rest the compressed data. Whatever decodes must re-encode and decode back.
+#[doc(hidden)]
+pub fn fuzz_lzf(bytes: &[u8]) {
+    let Some((head, data)) = bytes.split_first_chunk::<4>() else {
+        return;
+    };
+    let expected = u32::from_le_bytes(*head) as usize;
+    if let Ok(out) = lzf::decompress(data, expected) {
+        let again = lzf::compress(&out);
+        assert_eq!(
+            lzf::decompress(&again, out.len()).as_deref(),
+            Ok(&out[..]),
+            "LZF round trip"
+        );
+    }
+}
+
+#[cfg(test)]
+pub(crate) fn lzf_compress_for_tests(raw: &[u8]) -> Vec<u8> {
+    lzf::compress(raw)
 }

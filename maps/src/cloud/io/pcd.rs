@@ -5,7 +5,7 @@
 
 use super::lzf;
 use super::text::{end_of_lines, parse_lines};
-use super::{open_bytes, CloudFormat, LoadReport};
+use super::{open_bytes, CloudFormat, LoadReport, ReadLimits};
 use crate::cloud::{CloudError, CloudResult, PointCloud};
 use nalgebra::Point3;
 use rayon::prelude::*;
@@ -34,6 +34,9 @@ struct Header {
     body_offset: usize,
     viewpoint: [f64; 3],
 }
+
+/// Fields the reader takes a value from: each needs COUNT >= 1.
+const USED_FIELDS: [&str; 6] = ["x", "y", "z", "intensity", "rgb", "rgba"];
 
 fn parse_header(bytes: &[u8], src: &str) -> CloudResult<Header> {
     let mut fields: Vec<String> = Vec::new();
@@ -80,8 +83,10 @@ fn parse_header(bytes: &[u8], src: &str) -> CloudResult<Header> {
             "VIEWPOINT" => {
                 for (v, s) in viewpoint.iter_mut().zip(&values) {
                     *v = s
-                        .parse()
-                        .map_err(|_| bad(format!("bad VIEWPOINT value `{s}`")))?;
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| bad(format!("bad VIEWPOINT value `{s}`")))?;
                 }
             }
             "DATA" => {
@@ -117,7 +122,15 @@ fn parse_header(bytes: &[u8], src: &str) -> CloudResult<Header> {
     }
     let points = match (points, width, height) {
         (Some(p), _, _) => p,
-        (None, Some(w), h) => w * h.unwrap_or(1),
+        (None, Some(w), h) => w.checked_mul(h.unwrap_or(1)).ok_or_else(|| {
+            CloudError::header(
+                src,
+                format!(
+                    "WIDTH {w} x HEIGHT {} overflows the point count",
+                    h.unwrap_or(1)
+                ),
+            )
+        })?,
         _ => return Err(CloudError::header(src, "neither POINTS nor WIDTH given")),
     };
     let fields = fields
@@ -138,6 +151,12 @@ fn parse_header(bytes: &[u8], src: &str) -> CloudResult<Header> {
                         "field `{name}`: TYPE {} with SIZE {size} is not valid",
                         kind as char
                     ),
+                ));
+            }
+            if count == 0 && USED_FIELDS.iter().any(|u| name.eq_ignore_ascii_case(u)) {
+                return Err(CloudError::header(
+                    src,
+                    format!("field `{name}`: COUNT 0 (the reader needs its value)"),
                 ));
             }
             Ok(Field {
@@ -195,15 +214,33 @@ struct Slot {
 
 /// Reads a PCD file.
 pub fn read_pcd(path: &Path) -> CloudResult<(PointCloud, LoadReport)> {
+    read_pcd_with_limits(path, &ReadLimits::default())
+}
+
+/// [`read_pcd`] with explicit limits.
+pub fn read_pcd_with_limits(
+    path: &Path,
+    limits: &ReadLimits,
+) -> CloudResult<(PointCloud, LoadReport)> {
     let bytes = open_bytes(path)?;
-    parse_pcd(&bytes, &path.display().to_string())
+    parse_pcd_with_limits(&bytes, &path.display().to_string(), limits)
 }
 
 /// Parses a PCD file held in memory; `src` labels errors.
 pub fn parse_pcd(bytes: &[u8], src: &str) -> CloudResult<(PointCloud, LoadReport)> {
+    parse_pcd_with_limits(bytes, src, &ReadLimits::default())
+}
+
+/// [`parse_pcd`] with explicit limits.
+pub fn parse_pcd_with_limits(
+    bytes: &[u8],
+    src: &str,
+    limits: &ReadLimits,
+) -> CloudResult<(PointCloud, LoadReport)> {
     let h = parse_header(bytes, src)?;
+    limits.check_points(src, "POINTS (or WIDTH x HEIGHT)", h.points as u64)?;
     let mut slots = Vec::new();
-    let (mut token, mut offset) = (0, 0);
+    let (mut token, mut offset) = (0usize, 0usize);
     for (i, f) in h.fields.iter().enumerate() {
         slots.push(Slot {
             field: i,
@@ -212,8 +249,21 @@ pub fn parse_pcd(bytes: &[u8], src: &str) -> CloudResult<(PointCloud, LoadReport
             token,
             record_offset: offset,
         });
-        token += f.count;
-        offset += f.size * f.count;
+        let overflow = || {
+            CloudError::header(
+                src,
+                format!(
+                    "field `{}`: SIZE {} x COUNT {} overflows the record size",
+                    f.name, f.size, f.count
+                ),
+            )
+        };
+        token = token.checked_add(f.count).ok_or_else(overflow)?;
+        offset = f
+            .size
+            .checked_mul(f.count)
+            .and_then(|b| offset.checked_add(b))
+            .ok_or_else(overflow)?;
     }
     let (tokens, stride) = (token, offset);
     let find = |names: &[&str]| {
@@ -286,8 +336,8 @@ pub fn parse_pcd(bytes: &[u8], src: &str) -> CloudResult<(PointCloud, LoadReport
                     })
             };
             let (compressed, raw) = (word(0)?, word(1)?);
-            let data = body.get(8..8 + compressed).ok_or_else(|| CloudError::data(src, 0, format!("compressed block of {compressed} bytes runs past the end of the file ({} bytes left)", body.len().saturating_sub(8))))?;
-            if raw != n * stride {
+            let data = body.get(8..8usize.saturating_add(compressed)).ok_or_else(|| CloudError::data(src, 0, format!("compressed block of {compressed} bytes runs past the end of the file ({} bytes left)", body.len().saturating_sub(8))))?;
+            if n.checked_mul(stride) != Some(raw) {
                 return Err(CloudError::data(
                     src,
                     0,

@@ -9,7 +9,7 @@
 //! can be fetched by name with [`read_ply_with`].
 
 use super::text::{end_of_lines, parse_lines};
-use super::{open_bytes, CloudFormat, LoadReport};
+use super::{open_bytes, CloudFormat, LoadReport, ReadLimits};
 use crate::cloud::{CloudError, CloudResult, PointCloud};
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
@@ -319,9 +319,17 @@ fn skip_binary_element(el: &Element, body: &[u8], big: bool, src: &str) -> Cloud
         })
         .sum();
     if let Some(size) = fixed {
-        return Ok(size * el.count);
+        return size.checked_mul(el.count).ok_or_else(|| {
+            CloudError::header(
+                src,
+                format!(
+                    "element `{}`: {} records of {size} bytes overflow",
+                    el.name, el.count
+                ),
+            )
+        });
     }
-    let mut at = 0;
+    let mut at = 0usize;
     let past_end = |record: usize| {
         CloudError::data(
             src,
@@ -331,19 +339,31 @@ fn skip_binary_element(el: &Element, body: &[u8], big: bool, src: &str) -> Cloud
     };
     for record in 0..el.count {
         for p in &el.props {
-            match p.kind {
-                PropKind::Scalar(t) => at += t.size(),
+            let size = match p.kind {
+                PropKind::Scalar(t) => t.size(),
                 PropKind::List { count, item } => {
                     if at + count.size() > body.len() {
                         return Err(past_end(record));
                     }
-                    let n = read_binary(&body[at..], Field { at: 0, ty: count }, big) as usize;
-                    at += count.size() + n * item.size();
+                    let n = read_binary(&body[at..], Field { at: 0, ty: count }, big);
+                    if !(n >= 0.0 && n.fract() == 0.0) {
+                        return Err(CloudError::data(
+                            src,
+                            record,
+                            format!("element `{}`: list `{}` has length {n}", el.name, p.name),
+                        ));
+                    }
+                    // A length beyond the body is caught below; the cast saturates.
+                    (n as usize)
+                        .checked_mul(item.size())
+                        .and_then(|b| b.checked_add(count.size()))
+                        .ok_or_else(|| past_end(record))?
                 }
-            }
-            if at > body.len() {
-                return Err(past_end(record));
-            }
+            };
+            at = at
+                .checked_add(size)
+                .filter(|&a| a <= body.len())
+                .ok_or_else(|| past_end(record))?;
         }
     }
     Ok(at)
@@ -355,6 +375,16 @@ pub fn read_ply(path: &Path) -> CloudResult<(PointCloud, LoadReport)> {
     Ok((cloud, report))
 }
 
+/// [`read_ply_with`] with explicit limits.
+pub fn read_ply_with_limits(
+    path: &Path,
+    extra: &[&str],
+    limits: &ReadLimits,
+) -> CloudResult<(PointCloud, LoadReport, Vec<Vec<f64>>)> {
+    let bytes = open_bytes(path)?;
+    parse_ply_with_limits(&bytes, &path.display().to_string(), extra, limits)
+}
+
 /// Reads a PLY file's vertices plus the scalar vertex properties named in `extra` (for
 /// example `["segment"]`), returned as one `f64` column per name, aligned with the points
 /// (non-finite points are dropped from the extra columns too).
@@ -362,8 +392,7 @@ pub fn read_ply_with(
     path: &Path,
     extra: &[&str],
 ) -> CloudResult<(PointCloud, LoadReport, Vec<Vec<f64>>)> {
-    let bytes = open_bytes(path)?;
-    parse_ply(&bytes, &path.display().to_string(), extra)
+    read_ply_with_limits(path, extra, &ReadLimits::default())
 }
 
 /// Parses a PLY file held in memory; `src` labels errors.
@@ -371,6 +400,16 @@ pub fn parse_ply(
     bytes: &[u8],
     src: &str,
     extra: &[&str],
+) -> CloudResult<(PointCloud, LoadReport, Vec<Vec<f64>>)> {
+    parse_ply_with_limits(bytes, src, extra, &ReadLimits::default())
+}
+
+/// [`parse_ply`] with explicit limits.
+pub fn parse_ply_with_limits(
+    bytes: &[u8],
+    src: &str,
+    extra: &[&str],
+    limits: &ReadLimits,
 ) -> CloudResult<(PointCloud, LoadReport, Vec<Vec<f64>>)> {
     let header = parse_header(bytes, src)?;
     let vertex_at = header
@@ -383,6 +422,7 @@ pub fn parse_ply(
     let vertex = &header.elements[vertex_at];
     let layout = vertex_layout(vertex, binary, extra, src)?;
     let count = vertex.count;
+    limits.check_points(src, "element vertex", count as u64)?;
     let mut body = &bytes[header.body_offset..];
     for el in &header.elements[..vertex_at] {
         let skip = if binary {

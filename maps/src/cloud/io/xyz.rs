@@ -6,7 +6,7 @@
 //! other line must have the same count.
 
 use super::text::{fields, parse_lines};
-use super::{open_bytes, CloudFormat, LoadReport};
+use super::{open_bytes, CloudFormat, LoadReport, ReadLimits};
 use crate::cloud::{CloudError, CloudResult, PointCloud};
 use nalgebra::Point3;
 use std::io::Write;
@@ -14,8 +14,16 @@ use std::path::Path;
 
 /// Reads an XYZ/PTS text file.
 pub fn read_xyz(path: &Path) -> CloudResult<(PointCloud, LoadReport)> {
+    read_xyz_with_limits(path, &ReadLimits::default())
+}
+
+/// [`read_xyz`] with explicit limits.
+pub fn read_xyz_with_limits(
+    path: &Path,
+    limits: &ReadLimits,
+) -> CloudResult<(PointCloud, LoadReport)> {
     let bytes = open_bytes(path)?;
-    parse_xyz(&bytes, &path.display().to_string())
+    parse_xyz_with_limits(&bytes, &path.display().to_string(), limits)
 }
 
 fn is_comment(line: &str) -> bool {
@@ -24,6 +32,15 @@ fn is_comment(line: &str) -> bool {
 
 /// Parses XYZ text held in memory; `source_name` labels errors.
 pub fn parse_xyz(body: &[u8], source_name: &str) -> CloudResult<(PointCloud, LoadReport)> {
+    parse_xyz_with_limits(body, source_name, &ReadLimits::default())
+}
+
+/// [`parse_xyz`] with explicit limits.
+pub fn parse_xyz_with_limits(
+    body: &[u8],
+    source_name: &str,
+    limits: &ReadLimits,
+) -> CloudResult<(PointCloud, LoadReport)> {
     // Find the first data line to fix the column layout, skipping a PTS count line.
     let text_start = std::str::from_utf8(&body[..body.len().min(4096)])
         .unwrap_or_else(|e| std::str::from_utf8(&body[..e.valid_up_to()]).unwrap_or(""));
@@ -79,6 +96,7 @@ pub fn parse_xyz(body: &[u8], source_name: &str) -> CloudResult<(PointCloud, Loa
         Ok(Some(v))
     })
     .map_err(|e| CloudError::data(source_name, e.line + usize::from(skip_first), e.message))?;
+    limits.check_points(source_name, "the file's lines", records.len() as u64)?;
 
     let rgb_at = match columns {
         6 => Some(3),

@@ -243,3 +243,29 @@ fn real_ply_files_load_with_manifest_counts() {
     let b = cloud.bounds().unwrap();
     assert!(b.min.z > 280.0 && b.max.z < 295.0, "{b:?}");
 }
+
+#[test]
+fn ply_element_size_and_count_arithmetic_is_checked() {
+    // A face element before the vertices: 2^62 records of 8 bytes wrap to 0.
+    let head = "ply\nformat binary_little_endian 1.0\nelement face 2305843009213693952\nproperty double a\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+    let mut bytes = head.as_bytes().to_vec();
+    bytes.extend_from_slice(&[0; 12]);
+    let err = parse_ply(&bytes, "wrap.ply", &[]).unwrap_err();
+    assert!(err.to_string().contains("wrap.ply"), "{err}");
+    // A list length of 2^32 - 1 items of 8 bytes, and a negative float length.
+    for (count_ty, len) in [
+        ("uint", u32::MAX.to_le_bytes().to_vec()),
+        ("float", (-3f32).to_le_bytes().to_vec()),
+    ] {
+        let head = format!("ply\nformat binary_little_endian 1.0\nelement face 1\nproperty list {count_ty} double v\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n");
+        let mut bytes = head.into_bytes();
+        bytes.extend_from_slice(&len);
+        bytes.extend_from_slice(&[0; 12]);
+        let err = parse_ply(&bytes, "list.ply", &[]).unwrap_err();
+        assert!(err.to_string().contains("element `face`"), "{err}");
+    }
+    // A vertex count past the limit.
+    let head = "ply\nformat ascii 1.0\nelement vertex 900000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n";
+    let err = parse_ply(head.as_bytes(), "many.ply", &[]).unwrap_err();
+    assert!(err.to_string().contains("max_points"), "{err}");
+}

@@ -57,3 +57,37 @@ pub fn files_with_ext(dir: &std::path::Path, ext: &str) -> Vec<PathBuf> {
     out.sort();
     out
 }
+
+/// A small finished bag at `dir/good_<compression>.mcap` (chunks of `chunk_size` bytes,
+/// `messages` sample messages round-robin over `types` on topics `/t0`, `/t1`, ...); its bytes.
+pub fn sample_bag(
+    dir: &std::path::Path,
+    compression: bimscan_bag::Compression,
+    chunk_size: u64,
+    types: &[&str],
+    messages: u64,
+    depth: usize,
+) -> Vec<u8> {
+    use bimscan_msgs::sample::{sample_json, SampleRng};
+    let path = dir.join(format!("good_{compression}.mcap"));
+    let options = bimscan_bag::WriterOptions {
+        compression,
+        chunk_size,
+        ..bimscan_bag::WriterOptions::default()
+    };
+    let mut w = bimscan_bag::BagWriter::create(&path, options).unwrap();
+    for (i, t) in types.iter().enumerate() {
+        w.add_topic(&format!("/t{i}"), t, "").unwrap();
+    }
+    let mut rng = SampleRng::new(5);
+    for k in 0..messages {
+        let i = (k % types.len() as u64) as usize;
+        let cdr =
+            bimscan_msgs::json_to_cdr(types[i], &sample_json(types[i], &mut rng, depth).unwrap())
+                .unwrap();
+        w.write(&format!("/t{i}"), k * 1000, k * 1000, &cdr)
+            .unwrap();
+    }
+    w.finish().unwrap();
+    std::fs::read(&path).unwrap()
+}

@@ -15,6 +15,10 @@ use std::time::Instant;
 
 use anyhow::Context;
 use bimscan_bim::floorplan::{write_floorplan, FloorPlan, Variant};
+use bimscan_formats::stations::StationsFile;
+use bimscan_formats::world::WorldSpec;
+use bimscan_sim::base::scenario::ScenarioFile;
+use bimscan_sim::base::{LocalizationFault, SimParams};
 
 /// The bundled default site description.
 const DEFAULT_SITE: &str = include_str!("../../../../bim/models/demo_site.yaml");
@@ -76,35 +80,35 @@ fn drive_scenario(
     stations_json: &Path,
     start: [f64; 2],
 ) -> anyhow::Result<String> {
-    let world: serde_yaml::Value =
-        serde_yaml::from_str(world_yaml).context("the hidden-obstacle world is not YAML")?;
-    let route: Vec<[f64; 3]> = super::scan::read_stations(stations_json)?
+    let world = WorldSpec::from_yaml(world_yaml)
+        .context("the hidden-obstacle world is not a world file")?;
+    let route: Vec<[f64; 3]> = StationsFile::read(stations_json)?
+        .tour()
         .iter()
         .map(|s| [s.x, s.y, s.yaw])
         .chain(std::iter::once([start[0], start[1], 0.0]))
         .collect();
     let map = std::fs::canonicalize(map_yaml)
         .with_context(|| format!("locating {}", map_yaml.display()))?;
-    // serde_yaml values all the way: the world's shapes are YAML-tagged (`!box`), which a
-    // detour through JSON would turn into `"!box":` keys.
-    let rest: serde_yaml::Value = serde_yaml::to_value(serde_json::json!({
-        "start": [start[0], start[1], 0.0],
-        "route": route,
-        "sim": {
-            "seed": 1,
-            "faults": [
-                {"start_s": 8.0, "duration_s": 2.0, "dx_m": 0.15},
-                {"start_s": 20.0, "duration_s": 2.0, "dyaw_deg": 4.0},
-            ],
+    let fault = |start_s, dx_m, dyaw_deg| LocalizationFault {
+        start_s,
+        duration_s: 2.0,
+        dx_m,
+        dy_m: 0.0,
+        dyaw_deg,
+    };
+    let scenario = ScenarioFile {
+        map: map.to_string_lossy().into_owned(),
+        world,
+        start: [start[0], start[1], 0.0],
+        route,
+        sim: SimParams {
+            seed: 1,
+            faults: vec![fault(8.0, 0.15, 0.0), fault(20.0, 0.0, 4.0)],
+            ..SimParams::default()
         },
-    }))?;
-    let mut scenario = serde_yaml::Mapping::new();
-    scenario.insert("map".into(), map.to_string_lossy().into_owned().into());
-    scenario.insert("world".into(), world);
-    if let serde_yaml::Value::Mapping(m) = rest {
-        scenario.extend(m);
-    }
-    Ok(serde_yaml::to_string(&scenario)?)
+    };
+    Ok(scenario.to_yaml()?)
 }
 
 /// The single storey folder `bimscan map` wrote.
@@ -248,8 +252,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "output": out.to_string_lossy(),
         "seconds": started.elapsed().as_secs_f64(),
         "steps": steps.iter().map(|s| serde_json::json!({"step": s.name, "seconds": s.seconds})).collect::<Vec<_>>(),
-        "stations_first_plan": super::scan::read_stations(&first_plan)?.len(),
-        "stations": super::scan::read_stations(&stations_json)?.len(),
+        "stations_first_plan": StationsFile::read(&first_plan)?.stations.len(),
+        "stations": StationsFile::read(&stations_json)?.stations.len(),
     });
     std::fs::write(
         out.join("summary.json"),
@@ -297,4 +301,59 @@ fn index_html(out: &Path, summary: &serde_json::Value) -> String {
         summary["site"].as_str().unwrap_or(""),
         serde_json::to_string_pretty(summary).unwrap_or_default()
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_drive_scenario_reads_back_with_the_tour_the_world_and_two_faults() {
+        let dir = tempfile::tempdir().unwrap();
+        let map = dir.path().join("map.yaml");
+        std::fs::write(&map, "image: map.pgm\n").unwrap();
+        let stations = dir.path().join("stations.json");
+        std::fs::write(
+            &stations,
+            r#"{"frame":"map","stations":[
+                {"id":"s02","x":4.0,"y":5.0,"yaw":0.5,"room":2,"order":1},
+                {"id":"s01","x":2.0,"y":3.0,"yaw":0.0,"room":1,"order":0}],
+              "coverage":{"wall":1.0,"floor":1.0},"uncovered":[],"rooms":2}"#,
+        )
+        .unwrap();
+        let text = drive_scenario(&map, DEFAULT_WORLD, &stations, START).unwrap();
+        let back = ScenarioFile::from_yaml(&text).unwrap();
+        back.validate().unwrap();
+        assert_eq!(
+            back.map,
+            std::fs::canonicalize(&map).unwrap().to_string_lossy()
+        );
+        assert_eq!(back.world, WorldSpec::from_yaml(DEFAULT_WORLD).unwrap());
+        assert_eq!(
+            back.route,
+            vec![[2.0, 3.0, 0.0], [4.0, 5.0, 0.5], [START[0], START[1], 0.0]]
+        );
+        assert_eq!(back.start, [START[0], START[1], 0.0]);
+        let expected = SimParams {
+            seed: 1,
+            faults: vec![
+                LocalizationFault {
+                    start_s: 8.0,
+                    duration_s: 2.0,
+                    dx_m: 0.15,
+                    dy_m: 0.0,
+                    dyaw_deg: 0.0,
+                },
+                LocalizationFault {
+                    start_s: 20.0,
+                    duration_s: 2.0,
+                    dx_m: 0.0,
+                    dy_m: 0.0,
+                    dyaw_deg: 4.0,
+                },
+            ],
+            ..SimParams::default()
+        };
+        assert_eq!(back.sim, expected);
+    }
 }

@@ -9,6 +9,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use bimscan_maps::grid::{nav2, preview};
+use bimscan_obstacle_mapper::params::NodeParams;
 use bimscan_obstacle_mapper::{gate_csv, offline, MapperParams, Outcome};
 
 /// Arguments of `bimscan obstacles`.
@@ -23,7 +24,8 @@ pub struct Args {
     /// LaserScan topic.
     #[arg(long, default_value = "/scan")]
     pub scan_topic: String,
-    /// Mapper parameters: YAML with the keys of the node's parameters (nested `evidence:`).
+    /// Mapper parameters: the node's ROS 2 parameter file, or its keys at the top level
+    /// (nested `evidence:`).
     #[arg(long)]
     pub params: Option<PathBuf>,
     /// Frame the map is in (e.g. `odom` for a bag without localization).
@@ -42,8 +44,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(p) => {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            serde_yaml::from_str(&text)
+            NodeParams::from_yaml(&text, &p.display().to_string())
                 .with_context(|| format!("{}: not obstacle_mapper parameters", p.display()))?
+                .mapper
         }
     };
     if let Some(f) = args.map_frame {

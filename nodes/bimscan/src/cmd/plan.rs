@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use bimscan_maps::grid::nav2::read_map;
-use bimscan_station_planner::output::StationsFile;
+use bimscan_station_planner::output::stations_file;
 use bimscan_station_planner::{bim, plan, render, PlanRequest, PlannerParams};
 
 /// Arguments of `bimscan plan`.
@@ -94,10 +94,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let secs = t.elapsed().as_secs_f64();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let file = StationsFile::from_plan(&plan);
-    let json = serde_json::to_string_pretty(&file)?;
     let sp = args.out.join("stations.json");
-    std::fs::write(&sp, json + "\n").with_context(|| format!("writing {}", sp.display()))?;
+    stations_file(&plan).write(&sp)?;
     render::rooms_png(&grid, &plan, &args.out.join("rooms.png")).context("writing rooms.png")?;
     render::plan_png(&grid, &plan, &args.out.join("plan.png")).context("writing plan.png")?;
     let s = &plan.stats;

@@ -8,12 +8,14 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use bimscan_bim::Model;
-use bimscan_scan_station::scene::{building_scene, world_obstacles};
+use bimscan_formats::scan_store::{ScanSettings, ScanStore, StationRecord};
+use bimscan_formats::stations::StationsFile;
 use bimscan_scan_station::{
-    run_station, scanner_pose, NoiseModel, ScanSettings, ScanStore, SimulatedFaro, StationRecord,
-    StationRequest, WorkflowOptions,
+    run_station, scanner_pose, SimulatedFaro, StationRequest, WorkflowOptions,
 };
-use nalgebra::{Isometry3, Vector3};
+use bimscan_sim::scanner::NoiseModel;
+use bimscan_sim::scenes::site::{building_scene, world_obstacles};
+use nalgebra::Isometry3;
 
 /// Arguments of `bimscan scan`.
 #[derive(Debug, clap::Args)]
@@ -53,55 +55,6 @@ pub struct Args {
     pub output: PathBuf,
 }
 
-/// One station of a `stations.json`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlannedStation {
-    /// Station id as text.
-    pub id: String,
-    /// Position and heading in `map`.
-    pub x: f64,
-    /// Position in `map`.
-    pub y: f64,
-    /// Heading in `map`.
-    pub yaw: f64,
-    /// Tour order.
-    pub order: i64,
-}
-
-/// Reads the stations of a `stations.json`, in tour order.
-pub fn read_stations(path: &std::path::Path) -> anyhow::Result<Vec<PlannedStation>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let json: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
-    let list = json["stations"]
-        .as_array()
-        .with_context(|| format!("{}: no \"stations\" array", path.display()))?;
-    let mut out = Vec::with_capacity(list.len());
-    for (k, s) in list.iter().enumerate() {
-        let num = |key: &str| {
-            s[key]
-                .as_f64()
-                .filter(|v| v.is_finite())
-                .with_context(|| format!("station {k}: \"{key}\" is not a number"))
-        };
-        let id = match &s["id"] {
-            serde_json::Value::String(v) => v.clone(),
-            serde_json::Value::Number(v) => v.to_string(),
-            other => anyhow::bail!("station {k}: id {other} is neither text nor a number"),
-        };
-        out.push(PlannedStation {
-            id,
-            x: num("x")?,
-            y: num("y")?,
-            yaw: num("yaw")?,
-            order: s["order"].as_i64().unwrap_or(k as i64),
-        });
-    }
-    out.sort_by_key(|s| s.order);
-    Ok(out)
-}
-
 /// Gaussian-ish deterministic perturbation of a pose: the robot's localization error.
 fn perturb(pose: Isometry3<f64>, sigma_m: f64, seed: u64, k: usize) -> Isometry3<f64> {
     // A small LCG keeps this free of extra dependencies; three uniforms summed approximate a normal.
@@ -119,12 +72,12 @@ fn perturb(pose: Isometry3<f64>, sigma_m: f64, seed: u64, k: usize) -> Isometry3
         acc * 2.0
     };
     let (dx, dy, dyaw) = (unit() * sigma_m, unit() * sigma_m, unit() * sigma_m * 0.3);
-    Isometry3::new(Vector3::new(dx, dy, 0.0), Vector3::z() * dyaw) * pose
+    bimscan_core::pose::planar(dx, dy, dyaw) * pose
 }
 
 /// Scans every planned station; returns the records with the poses the robot believed.
 pub fn scan_all(args: &Args) -> anyhow::Result<Vec<StationRecord>> {
-    let stations = read_stations(&args.stations)?;
+    let stations = StationsFile::read(&args.stations)?.tour();
     anyhow::ensure!(
         !stations.is_empty(),
         "{}: the plan has no stations",
@@ -187,16 +140,7 @@ pub fn scan_all(args: &Args) -> anyhow::Result<Vec<StationRecord>> {
             &cancel,
             |_| {},
         )?;
-        let q = believed.rotation.quaternion();
-        record.pose = [
-            believed.translation.x,
-            believed.translation.y,
-            believed.translation.z,
-            q.i,
-            q.j,
-            q.k,
-            q.w,
-        ];
+        record.pose = believed;
         store.replace_record(&record)?;
         println!(
             "scan: station {} ({}/{}) {} points in {:.1} s (S70 estimate {:.0} s)",

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use bimscan_wall_extractor::nalgebra::Isometry3;
-use bimscan_wall_extractor::run::{rigid_from_row_major, run as run_inspection, RunRequest};
+use bimscan_wall_extractor::run::{frame_transform, run as run_inspection, RunRequest};
 
 /// Arguments of `bimscan walls`.
 #[derive(Debug, clap::Args)]
@@ -50,7 +50,7 @@ pub fn parse_transform(text: &str) -> anyhow::Result<Isometry3<f64>> {
                 .with_context(|| format!("--frame-transform: '{s}' is not a number"))
         })
         .collect::<anyhow::Result<_>>()?;
-    rigid_from_row_major(&nums).context("--frame-transform")
+    frame_transform(&nums).context("--frame-transform")
 }
 
 /// Runs `bimscan walls`.

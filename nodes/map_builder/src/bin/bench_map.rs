@@ -9,13 +9,6 @@ use std::time::Instant;
 use bimscan_bim::Model;
 use bimscan_map_builder::{build_maps, MapParams, StoreySelection};
 
-fn peak_rss_mb() -> Option<f64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
-}
-
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let path = PathBuf::from(
@@ -48,7 +41,7 @@ fn main() -> anyhow::Result<()> {
         best_read,
         best_raster,
         best_read + best_raster,
-        peak_rss_mb().unwrap_or(f64::NAN)
+        bimscan_core::resources::peak_rss_mb()
     );
     Ok(())
 }

@@ -7,12 +7,14 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
+use bimscan_core::robot::RobotModel;
+use bimscan_core::tf::{ns_from_secs, StampedTransform, TfBuffer, TfConfig};
+use bimscan_core::Pose2;
+use bimscan_formats::world::{Shape, Walker};
 use bimscan_maps::grid::OccupancyGrid;
-use bimscan_obstacle_mapper::{
-    MapperParams, ObstacleMapper, Outcome, OwnedScan, ScanPipeline, TfBuffer,
-};
-use bimscan_sim_base::scenario::Scenario;
-use bimscan_sim_base::{drive_route, Pose2, RobotModel, Simulator, Tick, Walker, World};
+use bimscan_obstacle_mapper::{MapperParams, ObstacleMapper, Outcome, OwnedScan, ScanPipeline};
+use bimscan_sim::base::scenario::Scenario;
+use bimscan_sim::base::{drive_route, Simulator, Tick, World};
 
 /// The workspace root.
 pub fn repo_root() -> PathBuf {
@@ -99,9 +101,10 @@ pub fn replay(
         pipe.add_transform(&s.parent, &s.child, 0.0, s.transform, true)
             .unwrap();
     }
+    let laser_frame = &robot.laser().expect("the robot model has a lidar").frame;
     let mut out = Vec::new();
     for t in ticks {
-        out.extend(feed(&mut pipe, t, &robot.laser_frame));
+        out.extend(feed(&mut pipe, t, laser_frame));
     }
     out.extend(pipe.flush());
     (pipe, out)
@@ -110,7 +113,7 @@ pub fn replay(
 /// Hands one tick to the pipeline as the node receives it: `map → odom` when the localizer
 /// published, `odom → base_link`, then the scan.
 pub fn feed(pipe: &mut ScanPipeline, t: &Tick, laser: &str) -> Vec<Outcome> {
-    let spec = bimscan_sim_base::LaserSpec::default();
+    let spec = bimscan_sim::base::LaserSpec::default();
     let mut out = Vec::new();
     if let Some(m) = t.map_t_odom {
         out.extend(
@@ -142,19 +145,29 @@ fn key(stamp: f64) -> i64 {
 /// sees gives (localizer `map → odom` interpolated, as the pipeline looks it up) against the
 /// ground truth.
 pub fn pose_errors(ticks: &[Tick]) -> HashMap<i64, (f64, f64)> {
-    let mut tf = TfBuffer::new(1e9, 0.1);
+    let mut tf = TfBuffer::new(TfConfig {
+        cache_time_s: 1e9,
+        extrapolation_limit_s: 0.1,
+        ..TfConfig::default()
+    });
+    let at = |parent: &str, child: &str, t: f64, transform| StampedTransform {
+        parent: parent.into(),
+        child: child.into(),
+        stamp_ns: ns_from_secs(t),
+        transform,
+    };
     for t in ticks {
         if let Some(m) = t.map_t_odom {
-            tf.insert("map", "odom", t.t, m.iso(), false).unwrap();
+            tf.insert(at("map", "odom", t.t, m.iso()), false).unwrap();
         }
-        tf.insert("odom", "base_link", t.t, t.odom_pose.iso(), false)
+        tf.insert(at("odom", "base_link", t.t, t.odom_pose.iso()), false)
             .unwrap();
     }
     ticks
         .iter()
         .map(|t| {
             let believed = tf
-                .lookup("map", "base_link", t.t)
+                .lookup("map", "base_link", ns_from_secs(t.t))
                 .map(|b| Pose2::from_iso(&b))
                 .unwrap_or(Pose2::new(f64::NAN, f64::NAN, f64::NAN));
             let truth = t.true_pose;
@@ -362,11 +375,17 @@ pub fn score(
 /// Counts, per cell, the ticks with a true return (ground-truth pose) landing in it.
 pub fn true_hits(ticks: &[Tick], robot: &RobotModel, world: &World) -> Vec<u32> {
     let g = world.geometry();
-    let spec = bimscan_sim_base::LaserSpec::default();
+    let spec = bimscan_sim::base::LaserSpec::default();
     let mut n = vec![0u32; g.len()];
     let mut last = vec![usize::MAX; g.len()];
     for (tick, t) in ticks.iter().enumerate() {
-        let l = Pose2::from_iso(&(t.true_pose.iso() * robot.base_t_laser));
+        let l = Pose2::from_iso(
+            &(t.true_pose.iso()
+                * robot
+                    .laser()
+                    .expect("the robot model has a lidar")
+                    .base_t_sensor),
+        );
         for (k, &r) in t.ranges.iter().enumerate() {
             if !r.is_finite() {
                 continue;
@@ -469,8 +488,7 @@ pub fn evaluate(
         .iter()
         .filter(|o| {
             let c = match o {
-                bimscan_sim_base::Shape::Box { center, .. }
-                | bimscan_sim_base::Shape::Cylinder { center, .. } => *center,
+                Shape::Box { center, .. } | Shape::Cylinder { center, .. } => *center,
             };
             !blobs.iter().any(|b| {
                 let [x0, y0, x1, y1] = b.bounds;

@@ -9,10 +9,13 @@
 //!
 //! Exit status 0 when the service answered with success, 1 otherwise.
 
+use bimscan_core::params::check_range;
 use bimscan_msgs::bimscan_msgs::{ExtractPipesRequest, ExtractPipesResponse};
-use bimscan_runtime::{Node, NodeParams, Params, Result as RtResult};
+use bimscan_runtime::Node;
 use std::time::Duration;
 
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 struct ClientParams {
     service: String,
     cloud: String,
@@ -22,22 +25,23 @@ struct ClientParams {
     timeout_s: f64,
 }
 
-impl NodeParams for ClientParams {
-    fn read(p: &mut Params) -> RtResult<Self> {
-        Ok(Self {
-            service: p.get("service", "/pipe_extractor/extract_pipes".to_string())?,
-            cloud: p.get("cloud", String::new())?,
-            output: p.get("output", String::new())?,
-            pipeline: p.get("pipeline", String::new())?,
-            parameters: p.get("parameters", Vec::<String>::new())?,
-            timeout_s: p.get_in_range("timeout_s", 60.0, 0.1, 3600.0)?,
-        })
+impl Default for ClientParams {
+    fn default() -> Self {
+        Self {
+            service: "/pipe_extractor/extract_pipes".into(),
+            cloud: String::new(),
+            output: String::new(),
+            pipeline: String::new(),
+            parameters: Vec::new(),
+            timeout_s: 60.0,
+        }
     }
 }
 
 fn main() -> anyhow::Result<()> {
     let node = Node::from_args("extract_pipes_client")?;
     let p: ClientParams = node.params()?;
+    check_range("timeout_s", p.timeout_s, 0.1, 3600.0)?;
     if p.cloud.trim().is_empty() {
         anyhow::bail!("parameter cloud is empty: give -p cloud:=/absolute/path.ply");
     }

@@ -12,6 +12,7 @@
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+use bimscan_core::params::{check_range, ParamError};
 use bimscan_msgs::bimscan_msgs::{ScanStationFeedback, ScanStationGoal, ScanStationResult};
 use bimscan_msgs::nav_msgs::{GetMapRequest, GetMapResponse, OccupancyGrid};
 use bimscan_msgs::sensor_msgs::{LaserScan, PointCloud2};
@@ -19,10 +20,13 @@ use bimscan_msgs::std_msgs::String as RosString;
 use bimscan_runtime::action::GoalOutcome;
 use bimscan_runtime::reference;
 use bimscan_runtime::tf::{TfBroadcaster, TfListener};
-use bimscan_runtime::{Node, NodeParams, Params, Qos, Result};
+use bimscan_runtime::{Node, Qos, Result};
+use serde::{Deserialize, Serialize};
 
 const USAGE: &str = "usage: runtime_demo talker|listener|scan-listener|params [--ros-args ...]";
 
+#[derive(Serialize, Deserialize)]
+#[serde(default)]
 struct TalkerParams {
     count: u32,
     period_ms: u64,
@@ -30,20 +34,29 @@ struct TalkerParams {
     greeting: String,
 }
 
-impl NodeParams for TalkerParams {
-    fn read(p: &mut Params) -> Result<Self> {
-        Ok(TalkerParams {
-            count: p.get_in_range("count", 10, 0, 1_000_000)?,
-            period_ms: p.get_in_range("period_ms", 200, 1, 60_000)?,
-            linger_s: p.get_in_range("linger_s", 2.0, 0.0, 3600.0)?,
-            greeting: p.get("greeting", "hello".to_string())?,
-        })
+impl Default for TalkerParams {
+    fn default() -> Self {
+        TalkerParams {
+            count: 10,
+            period_ms: 200,
+            linger_s: 2.0,
+            greeting: "hello".into(),
+        }
+    }
+}
+
+impl TalkerParams {
+    fn validate(&self) -> Result<(), ParamError> {
+        check_range("count", self.count, 0, 1_000_000)?;
+        check_range("period_ms", self.period_ms, 1, 60_000)?;
+        check_range("linger_s", self.linger_s, 0.0, 3600.0)
     }
 }
 
 fn talker() -> anyhow::Result<()> {
     let node = Node::from_args("demo_talker")?;
     let p: TalkerParams = node.params()?;
+    p.validate()?;
     let map_pub = node.create_publisher::<OccupancyGrid>("/map", Qos::MAP)?;
     let chatter = node.create_publisher::<RosString>("chatter", Qos::DEFAULT)?;
     let scan_pub = node.create_publisher::<LaserScan>("scan", Qos::SENSOR)?;
@@ -118,23 +131,35 @@ fn talker() -> anyhow::Result<()> {
     Ok(())
 }
 
+#[derive(Serialize, Deserialize)]
+#[serde(default)]
 struct ListenerParams {
     expect: u32,
     timeout_s: f64,
+    #[serde(rename = "check_service")]
     service: bool,
+    #[serde(rename = "check_action")]
     action: bool,
+    #[serde(rename = "check_tf")]
     tf: bool,
 }
 
-impl NodeParams for ListenerParams {
-    fn read(p: &mut Params) -> Result<Self> {
-        Ok(ListenerParams {
-            expect: p.get_in_range("expect", 3, 0, 1_000_000)?,
-            timeout_s: p.get_in_range("timeout_s", 20.0, 0.1, 3600.0)?,
-            service: p.get("check_service", true)?,
-            action: p.get("check_action", true)?,
-            tf: p.get("check_tf", true)?,
-        })
+impl Default for ListenerParams {
+    fn default() -> Self {
+        ListenerParams {
+            expect: 3,
+            timeout_s: 20.0,
+            service: true,
+            action: true,
+            tf: true,
+        }
+    }
+}
+
+impl ListenerParams {
+    fn validate(&self) -> Result<(), ParamError> {
+        check_range("expect", self.expect, 0, 1_000_000)?;
+        check_range("timeout_s", self.timeout_s, 0.1, 3600.0)
     }
 }
 
@@ -150,6 +175,7 @@ fn check(ok: bool, what: &str, failures: &mut Vec<String>) {
 fn listener() -> anyhow::Result<()> {
     let node = Node::from_args("demo_listener")?;
     let p: ListenerParams = node.params()?;
+    p.validate()?;
     let timeout = Duration::from_secs_f64(p.timeout_s);
     let t0 = Instant::now();
     let map_sub = node.create_subscription::<OccupancyGrid>("/map", Qos::MAP)?;
@@ -195,7 +221,7 @@ fn listener() -> anyhow::Result<()> {
         let mount = tf.lookup("base_link", "scanner_mount", 0, timeout);
         let ok = match (&laser, &mount) {
             (Ok(l), Ok(m)) => {
-                let yaw = m.rotation.euler_angles().2;
+                let yaw = bimscan_core::pose::yaw_of(m);
                 (l.translation.vector.x - 0.25).abs() < 1e-12
                     && (m.translation.vector.z - 0.875).abs() < 1e-12
                     && (yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-9
@@ -301,42 +327,65 @@ fn scan_listener() -> anyhow::Result<()> {
     }
 }
 
+#[derive(Serialize, Deserialize)]
+#[serde(default)]
 struct DemoParams {
     resolution: f64,
     frame_id: String,
     names: Vec<String>,
-    radius: f64,
+    robot: DemoRobot,
     enabled: bool,
     max_points: u32,
 }
 
-impl NodeParams for DemoParams {
-    fn read(p: &mut Params) -> Result<Self> {
-        Ok(DemoParams {
-            resolution: p.get_in_range("resolution", 0.05, 0.005, 1.0)?,
-            frame_id: p.get_checked("frame_id", "map".to_string(), |f| {
-                if f.is_empty() {
-                    Err("must not be empty".into())
-                } else {
-                    Ok(())
-                }
-            })?,
-            names: p.get("names", vec![])?,
-            radius: p.get_in_range("robot.radius", 0.5, 0.05, 5.0)?,
-            enabled: p.get("enabled", false)?,
-            max_points: p.get_in_range("max_points", 500_000, 1, 100_000_000)?,
-        })
+#[derive(Serialize, Deserialize)]
+#[serde(default)]
+struct DemoRobot {
+    radius: f64,
+}
+
+impl Default for DemoRobot {
+    fn default() -> Self {
+        DemoRobot { radius: 0.5 }
+    }
+}
+
+impl Default for DemoParams {
+    fn default() -> Self {
+        DemoParams {
+            resolution: 0.05,
+            frame_id: "map".into(),
+            names: vec![],
+            robot: DemoRobot::default(),
+            enabled: false,
+            max_points: 500_000,
+        }
+    }
+}
+
+impl DemoParams {
+    fn validate(&self) -> Result<(), ParamError> {
+        check_range("resolution", self.resolution, 0.005, 1.0)?;
+        if self.frame_id.is_empty() {
+            return Err(ParamError::Param {
+                name: "frame_id".into(),
+                message: "must not be empty".into(),
+            });
+        }
+        check_range("robot.radius", self.robot.radius, 0.05, 5.0)?;
+        check_range("max_points", self.max_points, 1, 100_000_000)
     }
 }
 
 fn params() -> anyhow::Result<()> {
     let node = Node::from_args("demo_params")?;
     let p: DemoParams = node.params()?;
+    p.validate()?;
     println!("node={}", node.fqn());
     println!("resolution={}", p.resolution);
     println!("frame_id={}", p.frame_id);
     println!("names={}", p.names.join(","));
-    println!("robot.radius={}", p.radius);
+    println!("robot.radius={}", p.robot.radius);
     println!("enabled={}", p.enabled);
     println!("max_points={}", p.max_points);
     println!("use_sim_time={}", node.use_sim_time());

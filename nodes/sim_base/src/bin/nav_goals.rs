@@ -8,8 +8,8 @@ use anyhow::Context;
 use bimscan_msgs::geometry_msgs::{Pose, PoseStamped};
 use bimscan_msgs::nav2_msgs::{NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult};
 use bimscan_runtime::{GoalStatus, Node};
-use bimscan_sim_base::record::header;
-use bimscan_sim_base::scenario::Scenario;
+use bimscan_sim::base::record::header;
+use bimscan_sim::base::scenario::Scenario;
 
 fn main() -> anyhow::Result<()> {
     let node = Node::from_args("nav_goals")?;

@@ -1,7 +1,7 @@
-//! `sim_record SCENARIO.yaml -o DRIVE.mcap`: see [`bimscan_sim_base::drive_cli`].
+//! `sim_record SCENARIO.yaml -o DRIVE.mcap`: see [`bimscan_sim::base::drive_cli`].
 
 use clap::Parser;
 
 fn main() -> anyhow::Result<()> {
-    bimscan_sim_base::drive_cli::run(bimscan_sim_base::drive_cli::DriveArgs::parse())
+    bimscan_sim::base::drive_cli::run(bimscan_sim::base::drive_cli::DriveArgs::parse())
 }

@@ -1,0 +1,3 @@
+//! Code the benchmarks and tests share.
+
+pub mod eval;
