@@ -4,42 +4,34 @@
 use bimscan_cloud_merger::{merge_stations, MergeParams, StationCloud};
 use bimscan_formats::scan_store::ScanSettings;
 use bimscan_maps::cloud::PointCloud;
-use bimscan_sim::scanner::{Frame, MeshShape, NoiseModel, Pattern, Scanner, Scene, GOLDEN_STRIDE};
+use bimscan_sim::scanner::faro::simulate_scan;
+use bimscan_sim::scanner::{MeshShape, NoiseModel, ScanProgress, Scene};
 use nalgebra::{Isometry3, Point3, Vector3};
 
 /// The scanner 1.3 m above a floor pose, as the S70 stands on the Ridgeback.
 fn scanner_pose(x: f64, y: f64, yaw: f64, height: f64) -> Isometry3<f64> {
-    Isometry3::new(Vector3::new(x, y, height), Vector3::z() * yaw)
+    let mut pose = bimscan_core::pose::planar(x, y, yaw);
+    pose.translation.z = height;
+    pose
 }
 
-/// One station cloud in the scanner frame, on the S70's angular grid for `settings` (the
-/// pattern the scan_station node's simulated S70 scans with).
+/// One station cloud in the scanner frame, scanned by the simulated S70 (the scanner the
+/// scan_station node's simulated driver uses).
 fn station_scan(
     scene: &Scene,
     pose: &Isometry3<f64>,
     settings: &ScanSettings,
     seed: u64,
 ) -> PointCloud {
-    let scanner = Scanner {
-        pattern: Pattern::Grid {
-            columns: settings.columns(),
-            rows: settings.rows(),
-            step: settings.angular_step_deg().to_radians(),
-            elevation_min: settings.elevation_min_deg.to_radians(),
-        },
-        noise: NoiseModel::default(),
-        range_min: settings.range_min_m,
-        range_max: settings.range_max_m,
-        frame: Frame::Scanner,
-        intensity: true,
-        line_stride: GOLDEN_STRIDE,
-    };
-    let scan = scanner.scan(scene, &[*pose], seed, None).unwrap();
-    PointCloud {
-        points: scan.points,
-        intensity: scan.intensity,
-        rgb: None,
-    }
+    simulate_scan(
+        scene,
+        pose,
+        settings,
+        NoiseModel::default(),
+        seed,
+        &ScanProgress::default(),
+    )
+    .unwrap()
 }
 
 /// Floor, ceiling and walls of an L-shaped room with a pillar, as triangles.
