@@ -21,9 +21,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use bimscan_core::Pose2;
 use bimscan_maps::grid::ros::to_msg;
-use bimscan_msgs::geometry_msgs::{Pose, PoseStamped};
 use bimscan_msgs::nav2_msgs::{NavigateToPoseFeedback, NavigateToPoseGoal, NavigateToPoseResult};
 use bimscan_msgs::nav_msgs::{OccupancyGrid as GridMsg, Odometry};
 use bimscan_msgs::sensor_msgs::LaserScan;
@@ -34,20 +32,10 @@ use bimscan_sim::base::record::{
     header, static_transforms, tick_odom, tick_scan, tick_tf, tick_truth, GROUND_TRUTH_TOPIC,
 };
 use bimscan_sim::base::scenario::Scenario;
-use bimscan_sim::base::{NavState, Simulator};
-
-// Result error codes. The Jazzy NavigateToPose.action in msgs/idl defines only NONE = 0, so
-// sim_base numbers its own failures (error_msg says what happened).
-const ERR_BAD_GOAL: u16 = 1;
-const ERR_FAILED_TO_PLAN: u16 = 2;
-const ERR_ABORTED: u16 = 3;
+use bimscan_sim::base::{nav, NavState, Simulator};
 
 fn lock(sim: &Mutex<Simulator>) -> std::sync::MutexGuard<'_, Simulator> {
     sim.lock().unwrap_or_else(|p| p.into_inner())
-}
-
-fn duration(s: f64) -> bimscan_msgs::builtin_interfaces::Duration {
-    bimscan_msgs::builtin_interfaces::Duration::from_secs_f64(s.max(0.0))
 }
 
 fn main() -> anyhow::Result<()> {
@@ -98,38 +86,27 @@ fn main() -> anyhow::Result<()> {
         node.create_action_server::<NavigateToPoseGoal, NavigateToPoseResult, NavigateToPoseFeedback, _>(
             "/navigate_to_pose",
             move |goal, feedback| {
-                let fail = |code: u16, msg: String| {
-                    tracing::warn!("navigate_to_pose: {msg}");
-                    GoalOutcome::Aborted(NavigateToPoseResult {
-                        error_code: code,
-                        error_msg: msg,
-                    })
+                let fail = |result: NavigateToPoseResult| {
+                    tracing::warn!("navigate_to_pose: {}", result.error_msg);
+                    GoalOutcome::Aborted(result)
                 };
-                let frame = goal.pose.header.frame_id.trim_start_matches('/');
-                if !frame.is_empty() && frame != map_frame {
-                    return fail(
-                        ERR_BAD_GOAL,
-                        format!("goal frame '{frame}' is not the map frame '{map_frame}'"),
-                    );
-                }
-                let Some(yaw) = goal.pose.pose.orientation.yaw() else {
-                    return fail(ERR_BAD_GOAL, "goal orientation is not a rotation".into());
+                let target = match nav::goal_target(&goal, &map_frame) {
+                    Ok(t) => t,
+                    Err(result) => return fail(result),
                 };
-                let p = goal.pose.pose.position;
-                let target = Pose2::new(p.x, p.y, yaw);
                 let started = Instant::now();
                 let (len, t0) = {
                     let mut s = lock(&sim);
                     match s.set_goal(target) {
                         Ok(len) => (len, s.time()),
-                        Err(e) => return fail(ERR_FAILED_TO_PLAN, e.to_string()),
+                        Err(e) => return fail(nav::failure(nav::ERR_FAILED_TO_PLAN, e.to_string())),
                     }
                 };
                 tracing::info!(
                     "navigate_to_pose: ({:.2}, {:.2}, {:.0}°), path {len:.2} m",
-                    p.x,
-                    p.y,
-                    yaw.to_degrees()
+                    target.x,
+                    target.y,
+                    target.yaw.to_degrees()
                 );
                 loop {
                     std::thread::sleep(Duration::from_millis(100));
@@ -137,31 +114,26 @@ fn main() -> anyhow::Result<()> {
                         let s = lock(&sim);
                         (s.nav_state(), s.pose(), s.time())
                     };
-                    match state {
-                        NavState::Reached => {
+                    match nav::drive_outcome(state) {
+                        Some(Ok(())) => {
                             return GoalOutcome::Succeeded(NavigateToPoseResult::default())
                         }
-                        NavState::Failed => {
-                            return fail(ERR_ABORTED, "the footprint is wedged".into())
-                        }
-                        NavState::Idle => {
-                            return fail(ERR_ABORTED, "the goal was dropped".into())
-                        }
-                        NavState::Driving { remaining_m } => {
-                            feedback.publish(NavigateToPoseFeedback {
-                                current_pose: PoseStamped {
-                                    header: header(epoch + now, &map_frame),
-                                    pose: Pose::from_xy_yaw(pose.x, pose.y, pose.yaw),
-                                },
-                                navigation_time: duration(now - t0),
-                                estimated_time_remaining: duration(remaining_m / speed),
-                                number_of_recoveries: 0,
-                                distance_remaining: remaining_m as f32,
-                            });
+                        Some(Err(result)) => return fail(result),
+                        None => {
+                            if let NavState::Driving { remaining_m } = state {
+                                let progress = nav::DriveProgress {
+                                    pose,
+                                    now_s: now,
+                                    started_s: t0,
+                                    remaining_m,
+                                    speed_mps: speed,
+                                };
+                                feedback.publish(nav::feedback(&progress, epoch, &map_frame));
+                            }
                         }
                     }
                     if !node_ok() || started.elapsed() > Duration::from_secs(3600) {
-                        return fail(ERR_ABORTED, "shutting down".into());
+                        return fail(nav::failure(nav::ERR_ABORTED, "shutting down"));
                     }
                 }
             },

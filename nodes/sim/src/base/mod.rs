@@ -13,6 +13,7 @@
 
 pub mod drive_cli;
 pub mod laser;
+pub mod nav;
 pub mod plan;
 pub mod record;
 pub mod scenario;
