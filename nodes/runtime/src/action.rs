@@ -1,6 +1,7 @@
 //! Action servers (one goal at a time, a blocking handler with a feedback callback) and
 //! clients (send, follow feedback, get the result, with a timeout).
 
+use crate::panic_guard::{error_reply, run_guarded};
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
@@ -183,7 +184,7 @@ impl Node {
     pub fn create_action_server<G, R, F, H>(&self, name: &str, mut handler: H) -> Result<()>
     where
         G: RosMessage + Clone + Send + 'static,
-        R: RosMessage + Clone + Send + 'static,
+        R: RosMessage + Clone + Default + Send + 'static,
         F: RosMessage + Send + 'static,
         H: FnMut(G, &FeedbackSink<'_, G, R, F>) -> GoalOutcome<R> + Send + 'static,
     {
@@ -239,9 +240,16 @@ impl Node {
                         server: &server,
                         handle: exec.clone(),
                     };
-                    let (status, result) = match handler(goal, &sink) {
-                        GoalOutcome::Succeeded(r) => (GoalEndStatus::Succeeded, r),
-                        GoalOutcome::Aborted(r) => (GoalEndStatus::Aborted, r),
+                    let (status, result) = match run_guarded(|| handler(goal, &sink)) {
+                        Ok(GoalOutcome::Succeeded(r)) => (GoalEndStatus::Succeeded, r),
+                        Ok(GoalOutcome::Aborted(r)) => (GoalEndStatus::Aborted, r),
+                        Err(e) => {
+                            tracing::error!(
+                                "{full}: the goal handler panicked ({e}); goal aborted, \
+                                 serving on"
+                            );
+                            (GoalEndStatus::Aborted, error_reply(&e))
+                        }
                     };
                     // Resolves once the client asked for the result; bounded so a vanished
                     // client cannot block the server forever.

@@ -54,6 +54,7 @@ pub mod logging;
 pub mod names;
 pub mod netns;
 pub mod node;
+pub mod panic_guard;
 pub mod params;
 pub mod qos;
 pub mod rawtopic;

@@ -5,6 +5,7 @@
 //! `Cyclone` to rmw_cyclonedds peers. A wrong mapping does not fail loudly (the peer decodes
 //! garbage), so it must follow the peers' `RMW_IMPLEMENTATION`.
 
+use crate::panic_guard::{error_reply, run_guarded};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
@@ -115,7 +116,7 @@ impl Node {
     pub fn create_service<Req, Resp, F>(&self, name: &str, handler: F) -> Result<()>
     where
         Req: RosMessage + Clone + Send + 'static,
-        Resp: RosMessage + Send + 'static,
+        Resp: RosMessage + Default + Send + 'static,
         F: FnMut(Req) -> Resp + Send + 'static,
     {
         let stype = service_type_name(Req::DDS_TYPE_NAME)?;
@@ -131,7 +132,7 @@ impl Node {
     ) -> Result<()>
     where
         Req: Serialize + DeserializeOwned + Clone + Send + 'static,
-        Resp: Serialize + DeserializeOwned + Send + 'static,
+        Resp: Serialize + DeserializeOwned + Default + Send + 'static,
         F: FnMut(Req) -> Resp + Send + 'static,
     {
         self.create_service_with_type(name, parse_srv_type(type_name)?, handler)
@@ -145,7 +146,7 @@ impl Node {
     ) -> Result<()>
     where
         Req: Serialize + DeserializeOwned + Clone + Send + 'static,
-        Resp: Serialize + DeserializeOwned + Send + 'static,
+        Resp: Serialize + DeserializeOwned + Default + Send + 'static,
         F: FnMut(Req) -> Resp + Send + 'static,
     {
         let (full, rname) = self.ros_name(name)?;
@@ -181,7 +182,16 @@ impl Node {
                              {mapping:?} service mapping?"
                         ),
                         Some(Ok((id, Wire(req)))) => {
-                            let resp = handler(req);
+                            let resp = match run_guarded(|| handler(req)) {
+                                Ok(resp) => resp,
+                                Err(e) => {
+                                    tracing::error!(
+                                        "{thread_name}: the handler panicked ({e}); \
+                                         replying with an error and serving on"
+                                    );
+                                    error_reply(&e)
+                                }
+                            };
                             if let Err(e) = server.send_response(id, Wire(resp)) {
                                 tracing::warn!("{thread_name}: cannot send reply: {e}");
                             }

@@ -140,3 +140,41 @@ fn mismatched_mapping_does_not_answer() {
         ServiceMapping::Enhanced
     ));
 }
+
+#[test]
+fn a_panicking_service_handler_replies_with_an_error_and_keeps_serving() {
+    use bimscan_msgs::std_srvs::{TriggerRequest, TriggerResponse};
+    let srv = node("panicky", 71, ServiceMapping::Enhanced);
+    let mut calls = 0u32;
+    srv.create_service::<TriggerRequest, TriggerResponse, _>("trigger", move |_| {
+        calls += 1;
+        if calls == 1 {
+            let empty: Vec<u8> = Vec::new();
+            let _ = empty[calls as usize]; // an index out of bounds, as a hostile input gives
+        }
+        TriggerResponse {
+            success: true,
+            message: format!("call {calls}"),
+        }
+    })
+    .unwrap();
+    let cli = node("panicky_cli", 71, ServiceMapping::Enhanced);
+    let c = cli
+        .create_client::<TriggerRequest, TriggerResponse>("trigger")
+        .unwrap();
+    assert!(cli.wait_for_service(&c, Duration::from_secs(10), Duration::from_millis(200)));
+    let first = c
+        .call(TriggerRequest::default(), Duration::from_secs(3), 0)
+        .expect("the panicking call is answered");
+    assert!(!first.success);
+    assert!(
+        first.message.contains("panicked") && first.message.contains("index out of bounds"),
+        "{}",
+        first.message
+    );
+    let second = c
+        .call(TriggerRequest::default(), Duration::from_secs(3), 1)
+        .expect("the service still serves after a panic");
+    assert!(second.success, "{second:?}");
+    assert_eq!(second.message, "call 2");
+}
