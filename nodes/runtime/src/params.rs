@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use bimscan_core::params::{to_param_value, ParamError, ParamSet, ParamValue};
+use bimscan_core::params::{check_range, to_param_value, ParamError, ParamSet, ParamValue};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -89,11 +89,10 @@ impl Params {
         T: DeserializeOwned + Serialize + PartialOrd + std::fmt::Display + Copy,
     {
         self.get_checked(name, default, |v| {
-            if *v >= min && *v <= max {
-                Ok(())
-            } else {
-                Err(format!("must be in [{min}, {max}]"))
-            }
+            check_range(name, *v, min, max).map_err(|e| match e {
+                ParamError::Param { message, .. } => message,
+                other => other.to_string(),
+            })
         })
     }
 
