@@ -25,8 +25,8 @@ pub enum Connectivity {
 }
 
 impl Connectivity {
-    #[cfg(test)]
-    fn offsets(self) -> &'static [(isize, isize)] {
+    /// The (column, row) steps to the neighbours: edges first, then corners.
+    pub fn offsets(self) -> &'static [(isize, isize)] {
         match self {
             Connectivity::Four => &[(1, 0), (-1, 0), (0, 1), (0, -1)],
             Connectivity::Eight => &[

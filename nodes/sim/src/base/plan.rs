@@ -1,5 +1,6 @@
 //! Paths for the base: A* over the world grid, kept away from walls by a clearance cost.
 
+use bimscan_maps::grid::rooms::Connectivity;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -20,17 +21,6 @@ pub fn clearance(g: &GridGeometry, blocked: &[bool]) -> Vec<f64> {
         .map(|d| d as f64 * g.resolution)
         .collect()
 }
-
-const NEIGHBOURS: [(isize, isize); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (1, -1),
-    (-1, 1),
-    (-1, -1),
-];
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Node {
@@ -279,7 +269,7 @@ fn astar(
             break;
         }
         let (c, r) = ((index % g.width) as isize, (index / g.width) as isize);
-        for (dx, dy) in NEIGHBOURS {
+        for &(dx, dy) in Connectivity::Eight.offsets() {
             let (nc, nr) = (c + dx, r + dy);
             if nc < 0 || nr < 0 || nc >= w || nr >= h {
                 continue;
